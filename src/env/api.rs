@@ -1,0 +1,96 @@
+//! The environment's public shape, in the spirit of PettingZoo's parallel API.
+//!
+//! Every map is a `BTreeMap` keyed by [`AgentId`], so iteration order is deterministic.
+//! Agent ids are unique within an episode: once an agent has finished (terminated or
+//! truncated) its id never comes back.
+
+use std::collections::BTreeMap;
+
+/// An agent's id, unique within an episode (also the SUMO vehicle id, `agent<N>`).
+#[derive(
+    Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
+pub struct AgentId(pub String);
+
+impl std::fmt::Display for AgentId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// One agent's observation: every value scaled into [0, 1].
+pub type Observation = Vec<f32>;
+
+/// One agent's action: [longitudinal, lateral], each in [-1, 1].
+pub type Action = [f32; 2];
+
+/// Why an agent's episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    Success,
+    Crash,
+    OutOfRoad,
+    TollViolation,
+    /// The episode horizon or the per-agent step limit was reached (a truncation).
+    Horizon,
+    /// The simulator died and the episode was cut short (a truncation).
+    SimulatorLost,
+}
+
+impl Outcome {
+    /// Truncations end an agent's episode without a terminal state: learners bootstrap them.
+    pub fn is_truncation(self) -> bool {
+        matches!(self, Outcome::Horizon | Outcome::SimulatorLost)
+    }
+}
+
+/// Another agent near an ego agent (within the neighbourhood radius, 40 m by default).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Neighbour {
+    pub id: AgentId,
+    /// Position relative to the ego, in the ego's frame (x forward, y left), metres.
+    pub relative_position: [f32; 2],
+    pub distance: f32,
+}
+
+/// Per-agent extra information for one step.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AgentInfo {
+    /// Set on the step the agent finished.
+    pub outcome: Option<Outcome>,
+    /// The agents within the neighbourhood radius, nearest first (ties broken by id).
+    pub neighbours: Vec<Neighbour>,
+}
+
+/// What `step` returns, every map keyed by the agents that acted in this step.
+#[derive(Debug, Clone, Default)]
+pub struct StepResult {
+    /// Observations of the agents alive after the step, plus the final observation of each
+    /// agent that finished in it.
+    pub observations: BTreeMap<AgentId, Observation>,
+    pub rewards: BTreeMap<AgentId, f32>,
+    pub terminations: BTreeMap<AgentId, bool>,
+    pub truncations: BTreeMap<AgentId, bool>,
+    pub infos: BTreeMap<AgentId, AgentInfo>,
+}
+
+/// The parallel multi-agent environment interface that learners drive.
+pub trait ParallelEnv {
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Size of one agent's observation vector.
+    fn observation_size(&self) -> usize;
+
+    /// Starts a new episode and returns the first observations (and infos with neighbours).
+    fn reset(
+        &mut self,
+        seed: u64,
+    ) -> Result<(BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>), Self::Error>;
+
+    /// Applies one action per live agent and advances the simulation by one step.
+    fn step(&mut self, actions: &BTreeMap<AgentId, Action>) -> Result<StepResult, Self::Error>;
+
+    /// The ids of the agents currently alive (they must all be given an action).
+    fn agents(&self) -> Vec<AgentId>;
+}

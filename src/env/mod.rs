@@ -1,0 +1,3 @@
+//! The multi-agent traffic environment over SUMO (PettingZoo-style parallel API).
+
+pub mod api;

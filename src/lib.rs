@@ -1,0 +1,7 @@
+//! traco-sumo: multi-agent reinforcement learning on SUMO.
+//!
+//! Data flows one way: SUMO -> [`traci`] -> [`env`] -> [`learn`] -> checkpoints and logs.
+//! [`scenario`] generates and describes the networks the environment runs on.
+
+pub mod env;
+pub mod traci;
