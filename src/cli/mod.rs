@@ -1,0 +1,20 @@
+//! The `traco-sumo` command line: one file per subcommand; this module only parses and
+//! dispatches.
+
+use clap::{Parser, Subcommand};
+
+/// Multi-agent reinforcement learning on the SUMO traffic simulator.
+#[derive(Debug, Parser)]
+#[command(name = "traco-sumo", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {}
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {}
+}
