@@ -14,7 +14,8 @@ build: setup
 	$(CARGO) build --release
 
 test: setup
-	$(CARGO) test --all-targets
+	$(CARGO) test
+	$(CARGO) check --benches --quiet
 
 demo: setup
 	$(CARGO) run --release -- bench traci
