@@ -1,0 +1,119 @@
+//! `traco-sumo nets`: generate the scenario networks, draw or describe a network.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use traco_sumo::scenario::{draw, generate, Scenario};
+
+/// Generate, draw or describe SUMO networks.
+#[derive(Debug, Args)]
+pub struct NetsArgs {
+    #[command(subcommand)]
+    pub command: NetsCommand,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum NetsCommand {
+    /// Write the four scenario networks (.net.xml, .sumocfg, .add.xml) with netconvert.
+    Generate {
+        /// Output folder.
+        #[arg(long, default_value = "sumo_nets")]
+        out: PathBuf,
+    },
+    /// Render a network with its spawn slots, destinations and zones to a PNG.
+    Draw {
+        /// The .net.xml file.
+        net: PathBuf,
+        /// The PNG to write.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// A scenario config (TOML); default: built in for the four, generic otherwise.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Picture width in pixels.
+        #[arg(long, default_value_t = 1400)]
+        width: u32,
+    },
+    /// Print the resolved scenario of a network (agents, spawn slots, routes, zones).
+    Info {
+        net: PathBuf,
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+}
+
+pub fn run(args: NetsArgs) -> anyhow::Result<()> {
+    match args.command {
+        NetsCommand::Generate { out } => {
+            for path in generate::generate_all(&out).context("generating the scenario networks")? {
+                println!("wrote {}", path.display());
+            }
+            Ok(())
+        }
+        NetsCommand::Draw {
+            net,
+            output,
+            config,
+            width,
+        } => {
+            let scenario = Scenario::load(&net, config.as_deref())?;
+            draw::draw_png(&scenario, &output, width)?;
+            println!("wrote {}", output.display());
+            Ok(())
+        }
+        NetsCommand::Info { net, config } => {
+            let s = Scenario::load(&net, config.as_deref())?;
+            println!(
+                "{}: {} agents, horizon {} steps, {} spawn slots",
+                s.kind.name(),
+                s.agents,
+                s.horizon,
+                s.slot_count()
+            );
+            for r in &s.spawn_roads {
+                println!(
+                    "  spawn {} ({} slots) -> {} destinations",
+                    r.edge,
+                    r.slots.len(),
+                    r.destinations.len()
+                );
+                for d in &r.destinations {
+                    println!(
+                        "    {} : {} ({:.1} m)",
+                        d.edge,
+                        d.route.edges.join(" "),
+                        d.route.length
+                    );
+                }
+            }
+            if let Some(t) = &s.toll {
+                for (e, a) in t.edges.iter().zip(&t.areas) {
+                    println!(
+                        "  toll block {e}: centre ({:.2}, {:.2}), {:.2} m long, {:.2} m wide; stay >= {} steps, limit {} m/s",
+                        a.centre.x, a.centre.y, a.length, a.width, t.min_stay_steps, t.speed_limit
+                    );
+                }
+            }
+            for o in &s.obstacles {
+                println!(
+                    "  obstacle {}: centre ({:.2}, {:.2}), {:.2} x {:.2} m",
+                    o.id, o.rect.centre.x, o.rect.centre.y, o.rect.length, o.rect.width
+                );
+            }
+            for p in &s.parking_spaces {
+                println!(
+                    "  space {}: in {} out {}, centre ({:.2}, {:.2}), {:.2} x {:.2} m",
+                    p.id,
+                    p.enter_edge,
+                    p.leave_edge,
+                    p.rect.centre.x,
+                    p.rect.centre.y,
+                    p.rect.length,
+                    p.rect.width
+                );
+            }
+            Ok(())
+        }
+    }
+}
