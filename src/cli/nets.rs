@@ -1,5 +1,7 @@
 //! `traco-sumo nets`: generate the scenario networks, draw or describe a network.
 
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -64,56 +66,66 @@ pub fn run(args: NetsArgs) -> anyhow::Result<()> {
         }
         NetsCommand::Info { net, config } => {
             let s = Scenario::load(&net, config.as_deref())?;
-            println!(
-                "{}: {} agents, horizon {} steps, {} spawn slots",
-                s.kind.name(),
-                s.agents,
-                s.horizon,
-                s.slot_count()
-            );
-            for r in &s.spawn_roads {
-                println!(
-                    "  spawn {} ({} slots) -> {} destinations",
-                    r.edge,
-                    r.slots.len(),
-                    r.destinations.len()
-                );
-                for d in &r.destinations {
-                    println!(
-                        "    {} : {} ({:.1} m)",
-                        d.edge,
-                        d.route.edges.join(" "),
-                        d.route.length
-                    );
-                }
-            }
-            if let Some(t) = &s.toll {
-                for (e, a) in t.edges.iter().zip(&t.areas) {
-                    println!(
-                        "  toll block {e}: centre ({:.2}, {:.2}), {:.2} m long, {:.2} m wide; stay >= {} steps, limit {} m/s",
-                        a.centre.x, a.centre.y, a.length, a.width, t.min_stay_steps, t.speed_limit
-                    );
-                }
-            }
-            for o in &s.obstacles {
-                println!(
-                    "  obstacle {}: centre ({:.2}, {:.2}), {:.2} x {:.2} m",
-                    o.id, o.rect.centre.x, o.rect.centre.y, o.rect.length, o.rect.width
-                );
-            }
-            for p in &s.parking_spaces {
-                println!(
-                    "  space {}: in {} out {}, centre ({:.2}, {:.2}), {:.2} x {:.2} m",
-                    p.id,
-                    p.enter_edge,
-                    p.leave_edge,
-                    p.rect.centre.x,
-                    p.rect.centre.y,
-                    p.rect.length,
-                    p.rect.width
-                );
-            }
+            // A closed pipe (`| head`) is not worth a panic: write once, ignore the error.
+            let _ = std::io::stdout().lock().write_all(describe(&s).as_bytes());
             Ok(())
         }
     }
+}
+
+/// A readable summary of a resolved scenario.
+fn describe(s: &Scenario) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{}: {} agents, horizon {} steps, {} spawn slots",
+        s.kind.name(),
+        s.agents,
+        s.horizon,
+        s.slot_count()
+    );
+    for r in &s.spawn_roads {
+        let _ = writeln!(
+            out,
+            "  spawn {} ({} slots) -> {} destinations",
+            r.edge,
+            r.slots.len(),
+            r.destinations.len()
+        );
+        for d in &r.destinations {
+            let _ = writeln!(
+                out,
+                "    {} : {} ({:.1} m)",
+                d.edge,
+                d.route.edges.join(" "),
+                d.route.length
+            );
+        }
+    }
+    if let Some(t) = &s.toll {
+        for (e, a) in t.edges.iter().zip(&t.areas) {
+            let _ = writeln!(
+                out,
+                "  toll block {e}: centre ({:.2}, {:.2}), {:.2} m long, {:.2} m wide; stay >= {} steps, limit {} m/s",
+                a.centre.x, a.centre.y, a.length, a.width, t.min_stay_steps, t.speed_limit
+            );
+        }
+    }
+    for o in &s.obstacles {
+        let r = &o.rect;
+        let _ = writeln!(
+            out,
+            "  obstacle {}: centre ({:.2}, {:.2}), {:.2} x {:.2} m",
+            o.id, r.centre.x, r.centre.y, r.length, r.width
+        );
+    }
+    for p in &s.parking_spaces {
+        let r = &p.rect;
+        let _ = writeln!(
+            out,
+            "  space {}: in {} out {}, centre ({:.2}, {:.2}), {:.2} x {:.2} m",
+            p.id, p.enter_edge, p.leave_edge, r.centre.x, r.centre.y, r.length, r.width
+        );
+    }
+    out
 }

@@ -381,3 +381,35 @@ impl ScenarioSpec {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_config_parses() {
+        for kind in ScenarioKind::GENERATED {
+            let spec =
+                ScenarioSpec::builtin(kind).unwrap_or_else(|| panic!("{} config", kind.name()));
+            assert_eq!(spec.scenario, kind);
+            assert_eq!(spec.horizon, 1000);
+            assert_eq!(spec.vehicle, VehicleType::default());
+        }
+        assert_eq!(
+            ScenarioKind::from_stem("tollgate"),
+            Some(ScenarioKind::Tollgate)
+        );
+        assert_eq!(ScenarioKind::from_stem("generic"), None);
+    }
+
+    #[test]
+    fn unknown_keys_are_rejected() {
+        let e =
+            ScenarioSpec::from_toml("scenario = \"generic\"\nagnets = 3\n", Path::new("x.toml"))
+                .unwrap_err();
+        assert!(
+            e.to_string().contains("x.toml") && e.to_string().contains("agnets"),
+            "{e}"
+        );
+    }
+}
