@@ -115,7 +115,7 @@ impl RoadGraph {
             }
             for (next, step) in self.next.get(id).into_iter().flatten() {
                 let c = cost + step;
-                if best.get(next.as_str()).map_or(true, |&b| c < b) {
+                if best.get(next.as_str()).is_none_or(|&b| c < b) {
                     best.insert(next.as_str(), c);
                     parent.insert(next.as_str(), id);
                     heap.push(Entry(c, next.clone()));
