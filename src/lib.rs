@@ -4,4 +4,5 @@
 //! [`scenario`] generates and describes the networks the environment runs on.
 
 pub mod env;
+pub mod learn;
 pub mod traci;

@@ -1,3 +1,4 @@
 //! The multi-agent traffic environment over SUMO (PettingZoo-style parallel API).
 
 pub mod api;
+pub mod synthetic;

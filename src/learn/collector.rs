@@ -1,0 +1,349 @@
+//! The rollout collector: drives any [`ParallelEnv`] with a [`Learner`] and does the
+//! per-agent bookkeeping.
+//!
+//! Agents appear (spawn, respawn) and disappear (terminate, truncate) at any step. The
+//! collector keeps one open trajectory per live agent, closes it when the agent finishes
+//! (terminated: bootstrap 0; truncated: bootstrap from the final observation) and, when the
+//! rollout has enough agent-steps, closes the still-open ones as [`TrajectoryEnd::Ongoing`]
+//! (bootstrap from the current observation). Episodes run across rollouts: the next
+//! `collect` continues where the last one stopped. Episode n (counted from 0) is reset
+//! with seed `seed + n`.
+//!
+//! Neighbourhoods: an agent's neighbours are the live agents its `AgentInfo` lists within
+//! the radius; their observations, and (after the step) their actions and rewards, are
+//! stored with the step. An agent missing from `infos` counts as having no neighbours.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use rand_chacha::ChaCha8Rng;
+
+use super::buffer::{AgentState, NeighbourState, Rollout, StepRecord, Trajectory, TrajectoryEnd};
+use super::metrics::EpisodeMetrics;
+use super::policy::clip_action;
+use super::{ActMode, LearnError, Learner};
+use crate::env::api::{Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv};
+
+/// Counters and position of a collector (saved in checkpoints).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct CollectorCounters {
+    /// Episodes started (the next reset uses `seed + episodes_started`).
+    pub episodes_started: u64,
+    /// Episodes finished.
+    pub episodes_finished: u64,
+    pub env_steps: u64,
+    pub agent_steps: u64,
+}
+
+/// Collects rollouts; see the module doc.
+#[derive(Debug)]
+pub struct RolloutCollector {
+    seed: u64,
+    radius: f32,
+    pub counters: CollectorCounters,
+    in_episode: bool,
+    live: BTreeMap<AgentId, AgentState>,
+    open: BTreeMap<AgentId, Vec<StepRecord>>,
+    last_actions: BTreeMap<AgentId, Action>,
+    seen: BTreeSet<AgentId>,
+    episode: EpisodeMetrics,
+}
+
+impl RolloutCollector {
+    /// A collector whose episodes are seeded from `seed`, with neighbours within `radius`.
+    pub fn new(seed: u64, radius: f32) -> Self {
+        Self {
+            seed,
+            radius,
+            counters: CollectorCounters::default(),
+            in_episode: false,
+            live: BTreeMap::new(),
+            open: BTreeMap::new(),
+            last_actions: BTreeMap::new(),
+            seen: BTreeSet::new(),
+            episode: EpisodeMetrics::default(),
+        }
+    }
+
+    /// Collects at least `agent_steps` agent-steps (whole env steps, so up to one step's
+    /// agents more), sampling actions. Returns the rollout and the episodes that finished.
+    pub fn collect<E: ParallelEnv>(
+        &mut self,
+        env: &mut E,
+        learner: &mut dyn Learner,
+        agent_steps: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(Rollout, Vec<EpisodeMetrics>), LearnError> {
+        let mut rollout = Rollout::default();
+        let mut finished = Vec::new();
+        let mut collected = 0;
+        while collected < agent_steps {
+            collected += self.step(
+                env,
+                learner,
+                ActMode::Sample,
+                rng,
+                Some(&mut rollout),
+                &mut finished,
+            )?;
+            rollout.env_steps += 1;
+        }
+        for (id, steps) in std::mem::take(&mut self.open) {
+            if steps.is_empty() {
+                continue;
+            }
+            let state = self.live.get(&id).cloned().ok_or_else(|| {
+                LearnError::EnvContract(format!("open trajectory of {id} without a live state"))
+            })?;
+            rollout.trajectories.push(Trajectory {
+                agent: id,
+                episode: self.counters.episodes_started.saturating_sub(1),
+                steps,
+                end: TrajectoryEnd::Ongoing(state),
+            });
+        }
+        Ok((rollout, finished))
+    }
+
+    /// Runs `episodes` whole episodes in `mode` without recording steps (evaluation).
+    /// An episode in progress is abandoned first, so every returned episode is whole.
+    pub fn run_episodes<E: ParallelEnv>(
+        &mut self,
+        env: &mut E,
+        learner: &mut dyn Learner,
+        episodes: usize,
+        mode: ActMode,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Vec<EpisodeMetrics>, LearnError> {
+        self.in_episode = false;
+        self.open.clear();
+        let mut finished = Vec::new();
+        while finished.len() < episodes {
+            self.step(env, learner, mode, rng, None, &mut finished)?;
+        }
+        Ok(finished)
+    }
+
+    fn start_episode<E: ParallelEnv>(
+        &mut self,
+        env: &mut E,
+        learner: &mut dyn Learner,
+    ) -> Result<(), LearnError> {
+        let seed = self.seed.wrapping_add(self.counters.episodes_started);
+        let (obs, infos) = env.reset(seed).map_err(|e| LearnError::Env(Box::new(e)))?;
+        if obs.is_empty() {
+            return Err(LearnError::EnvContract(format!(
+                "reset(seed {seed}) returned no agents"
+            )));
+        }
+        self.counters.episodes_started += 1;
+        learner.episode_reset();
+        self.last_actions.clear();
+        self.open.clear();
+        let alive: BTreeSet<AgentId> = obs.keys().cloned().collect();
+        self.live = self.states_of(&alive, &alive, &obs, &infos)?;
+        self.seen = alive;
+        self.episode = EpisodeMetrics {
+            seed,
+            spawned: self.seen.len(),
+            ..Default::default()
+        };
+        self.in_episode = true;
+        Ok(())
+    }
+
+    /// States of `who`, with neighbours taken among `alive`.
+    fn states_of(
+        &self,
+        who: &BTreeSet<AgentId>,
+        alive: &BTreeSet<AgentId>,
+        obs: &BTreeMap<AgentId, Observation>,
+        infos: &BTreeMap<AgentId, AgentInfo>,
+    ) -> Result<BTreeMap<AgentId, AgentState>, LearnError> {
+        let mut out = BTreeMap::new();
+        for id in who {
+            let own = obs
+                .get(id)
+                .ok_or_else(|| LearnError::EnvContract(format!("no observation for agent {id}")))?;
+            let neighbours = infos
+                .get(id)
+                .map(|info| {
+                    info.neighbours
+                        .iter()
+                        .filter(|n| {
+                            &n.id != id && n.distance <= self.radius && alive.contains(&n.id)
+                        })
+                        .filter_map(|n| {
+                            obs.get(&n.id).map(|o| NeighbourState {
+                                id: n.id.clone(),
+                                obs: o.clone(),
+                                relative_position: n.relative_position,
+                                distance: n.distance,
+                                last_action: self
+                                    .last_actions
+                                    .get(&n.id)
+                                    .copied()
+                                    .unwrap_or([0.0; 2]),
+                            })
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            out.insert(
+                id.clone(),
+                AgentState {
+                    obs: own.clone(),
+                    neighbours,
+                },
+            );
+        }
+        Ok(out)
+    }
+
+    /// One environment step; returns the agent-steps taken.
+    fn step<E: ParallelEnv>(
+        &mut self,
+        env: &mut E,
+        learner: &mut dyn Learner,
+        mode: ActMode,
+        rng: &mut ChaCha8Rng,
+        mut record: Option<&mut Rollout>,
+        finished_episodes: &mut Vec<EpisodeMetrics>,
+    ) -> Result<usize, LearnError> {
+        if !self.in_episode {
+            self.start_episode(env, learner)?;
+        }
+        let acting = env.agents();
+        let views = acting
+            .iter()
+            .map(|id| {
+                self.live.get(id).map(|s| (id, s)).ok_or_else(|| {
+                    LearnError::EnvContract(format!("agent {id} is alive but has no observation"))
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let decisions = learner.act(&views, mode, rng)?;
+        if decisions.len() != acting.len() {
+            return Err(LearnError::EnvContract(format!(
+                "learner returned {} decisions for {} agents",
+                decisions.len(),
+                acting.len()
+            )));
+        }
+        let actions: BTreeMap<AgentId, Action> = acting
+            .iter()
+            .zip(&decisions)
+            .map(|(id, d)| (id.clone(), clip_action(d.raw_action)))
+            .collect();
+        let result = env
+            .step(&actions)
+            .map_err(|e| LearnError::Env(Box::new(e)))?;
+
+        let mut rewards = Vec::with_capacity(acting.len());
+        for id in &acting {
+            let r = *result.rewards.get(id).ok_or_else(|| {
+                LearnError::EnvContract(format!("no reward for agent {id}, which acted"))
+            })?;
+            if !r.is_finite() {
+                return Err(LearnError::EnvContract(format!("reward of {id} is {r}")));
+            }
+            rewards.push(r);
+        }
+        let global_reward = rewards.iter().sum::<f32>() / rewards.len().max(1) as f32;
+        self.episode.total_reward += rewards.iter().map(|&r| r as f64).sum::<f64>();
+
+        // Record s_t, a_t, r_t with the neighbours' actions and rewards of this step.
+        for ((id, d), &reward) in acting.iter().zip(decisions).zip(&rewards) {
+            let state = self.live.remove(id).expect("checked above");
+            if let Some(_rollout) = record.as_deref_mut() {
+                let neighbour_actions = state
+                    .neighbours
+                    .iter()
+                    .map(|n| actions.get(&n.id).copied().unwrap_or([0.0; 2]))
+                    .collect();
+                let neighbour_rewards = state
+                    .neighbours
+                    .iter()
+                    .map(|n| result.rewards.get(&n.id).copied().unwrap_or(0.0))
+                    .collect();
+                self.open.entry(id.clone()).or_default().push(StepRecord {
+                    state,
+                    context: d.context,
+                    raw_action: d.raw_action,
+                    log_prob: d.log_prob,
+                    reward,
+                    neighbour_actions,
+                    neighbour_rewards,
+                    global_reward,
+                });
+            }
+            self.last_actions.insert(id.clone(), actions[id]);
+        }
+
+        let flag = |m: &BTreeMap<AgentId, bool>, id: &AgentId| m.get(id).copied().unwrap_or(false);
+        let done: Vec<&AgentId> = acting
+            .iter()
+            .filter(|id| flag(&result.terminations, id) || flag(&result.truncations, id))
+            .collect();
+        let alive: BTreeSet<AgentId> = env.agents().into_iter().collect();
+        for id in &acting {
+            let is_done = done.contains(&id);
+            if is_done && alive.contains(id) {
+                return Err(LearnError::EnvContract(format!(
+                    "agent {id} finished but is still listed as alive"
+                )));
+            }
+            if !is_done && !alive.contains(id) {
+                return Err(LearnError::EnvContract(format!(
+                    "agent {id} vanished without terminating or truncating"
+                )));
+            }
+        }
+        let truncated_only: BTreeSet<AgentId> = done
+            .iter()
+            .filter(|id| !flag(&result.terminations, id))
+            .map(|id| (*id).clone())
+            .collect();
+        let mut final_states =
+            self.states_of(&truncated_only, &alive, &result.observations, &result.infos)?;
+        for id in done {
+            let outcome = result
+                .infos
+                .get(id)
+                .and_then(|i| i.outcome)
+                .or_else(|| truncated_only.contains(id).then_some(Outcome::Horizon))
+                .ok_or_else(|| {
+                    LearnError::EnvContract(format!("agent {id} terminated without an outcome"))
+                })?;
+            self.episode.record_outcome(outcome);
+            let end = match final_states.remove(id) {
+                Some(s) => TrajectoryEnd::Truncated(s),
+                None => TrajectoryEnd::Terminated,
+            };
+            if let (Some(rollout), Some(steps)) = (record.as_deref_mut(), self.open.remove(id)) {
+                rollout.trajectories.push(Trajectory {
+                    agent: id.clone(),
+                    episode: self.counters.episodes_started - 1,
+                    steps,
+                    end,
+                });
+            }
+            learner.agent_finished(id);
+            self.last_actions.remove(id);
+        }
+        for id in &alive {
+            if self.seen.insert(id.clone()) {
+                self.episode.spawned += 1;
+            }
+        }
+        self.live = self.states_of(&alive, &alive, &result.observations, &result.infos)?;
+        self.episode.length += 1;
+        self.counters.env_steps += 1;
+        self.counters.agent_steps += acting.len() as u64;
+        if alive.is_empty() {
+            self.in_episode = false;
+            self.counters.episodes_finished += 1;
+            finished_episodes.push(std::mem::take(&mut self.episode));
+        }
+        Ok(acting.len())
+    }
+}

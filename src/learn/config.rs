@@ -1,0 +1,464 @@
+//! The learner's TOML config: serde structs with defaults (CoPO's public reference settings,
+//! `../shared/reference/SCENARIOS.md`) and a [`LearnConfig::resolve`] step that validates.
+//!
+//! Every section may be omitted; unknown keys are an error (a typo must not silently fall
+//! back to a default).
+//!
+//! ```
+//! use traco_sumo::learn::{LearnConfig, AlgorithmName};
+//! let c = LearnConfig::from_toml_str("algorithm = \"traco\"\n[traco]\norder_dim = 4\n").unwrap();
+//! assert_eq!(c.algorithm, AlgorithmName::Traco);
+//! assert_eq!(c.traco.order_dim, 4);
+//! assert_eq!(c.ppo.minibatch, 512);
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use super::LearnError;
+
+/// The five algorithms, by the names the CLI and the configs use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum AlgorithmName {
+    /// Independent PPO: own reward, critic on own observation.
+    #[default]
+    Ippo,
+    /// Mean-field critic PPO.
+    Mfpo,
+    /// Coordinated policy optimisation (local coordination factor).
+    Copo,
+    /// TraCo: traffic coordinator + counterfactual advantage.
+    Traco,
+    /// TraCo without the counterfactual advantage (alpha = 0), the paper's ablation.
+    TracoNocaf,
+}
+
+impl AlgorithmName {
+    /// All five, in the order the README lists them.
+    pub const ALL: [AlgorithmName; 5] = [
+        AlgorithmName::Ippo,
+        AlgorithmName::Mfpo,
+        AlgorithmName::Copo,
+        AlgorithmName::Traco,
+        AlgorithmName::TracoNocaf,
+    ];
+
+    /// The config / CLI spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AlgorithmName::Ippo => "ippo",
+            AlgorithmName::Mfpo => "mfpo",
+            AlgorithmName::Copo => "copo",
+            AlgorithmName::Traco => "traco",
+            AlgorithmName::TracoNocaf => "traco-nocaf",
+        }
+    }
+}
+
+impl std::fmt::Display for AlgorithmName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for AlgorithmName {
+    type Err = LearnError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|a| a.as_str() == s)
+            .ok_or_else(|| {
+                LearnError::Config(format!(
+                    "unknown algorithm {s:?}; expected one of ippo, mfpo, copo, traco, traco-nocaf"
+                ))
+            })
+    }
+}
+
+/// The whole learner config (`[learn]` in a run's TOML, or a file of its own).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LearnConfig {
+    /// Which algorithm to train: `ippo`, `mfpo`, `copo`, `traco` or `traco-nocaf`.
+    pub algorithm: AlgorithmName,
+    /// Seed of the network initialisation, action sampling, minibatch shuffling and of the
+    /// environment's episode seeds (episode n is reset with `seed + n`).
+    pub seed: u64,
+    /// libtorch intra-op threads (the machine has 2 cores shared with SUMO); 0 keeps
+    /// libtorch's default.
+    pub torch_threads: i32,
+    /// PPO core settings.
+    pub ppo: PpoConfig,
+    /// Sizes of the actor and critic networks.
+    pub network: NetworkConfig,
+    /// Which other agents count as an agent's neighbourhood.
+    pub neighbourhood: NeighbourhoodConfig,
+    /// Mean-field PPO settings.
+    pub mfpo: MfpoConfig,
+    /// CoPO settings.
+    pub copo: CopoConfig,
+    /// TraCo settings (also used by `traco-nocaf`).
+    pub traco: TracoConfig,
+}
+
+impl Default for LearnConfig {
+    fn default() -> Self {
+        Self {
+            algorithm: AlgorithmName::Ippo,
+            seed: 0,
+            torch_threads: 1,
+            ppo: PpoConfig::default(),
+            network: NetworkConfig::default(),
+            neighbourhood: NeighbourhoodConfig::default(),
+            mfpo: MfpoConfig::default(),
+            copo: CopoConfig::default(),
+            traco: TracoConfig::default(),
+        }
+    }
+}
+
+/// PPO core settings (CleanRL's `ppo_continuous_action.py`, CoPO's reference values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PpoConfig {
+    /// Agent-steps collected per training iteration (CoPO: 1024).
+    pub train_batch: usize,
+    /// Agent-steps per minibatch (CoPO: 512).
+    pub minibatch: usize,
+    /// Passes over the batch per iteration (CoPO: 5).
+    pub epochs: usize,
+    /// Adam learning rate of the actor, critics and coordinator (CoPO: 3e-4).
+    pub learning_rate: f64,
+    /// Adam epsilon (CleanRL: 1e-5).
+    pub adam_eps: f64,
+    /// Discount factor gamma (CoPO: 0.99).
+    pub gamma: f64,
+    /// GAE lambda (CoPO: 0.95).
+    pub gae_lambda: f64,
+    /// Surrogate clip epsilon (CoPO: 0.2 to 0.3).
+    pub clip: f64,
+    /// Value-loss clip around the old value prediction; 0 turns value clipping off (the
+    /// default: returns here are tens of reward units, and clipping slows the critic).
+    pub value_clip: f64,
+    /// Weight of the critic losses in the total loss.
+    pub value_coef: f64,
+    /// Weight of the entropy bonus (CleanRL's continuous default: 0).
+    pub entropy_coef: f64,
+    /// Global gradient-norm clip; 0 turns it off (CleanRL: 0.5).
+    pub max_grad_norm: f64,
+    /// Standardise advantages per minibatch.
+    pub normalise_advantages: bool,
+    /// Stop the epochs early when the approximate KL exceeds this; 0 turns it off.
+    pub target_kl: f64,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            train_batch: 1024,
+            minibatch: 512,
+            epochs: 5,
+            learning_rate: 3e-4,
+            adam_eps: 1e-5,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            clip: 0.2,
+            value_clip: 0.0,
+            value_coef: 0.5,
+            entropy_coef: 0.0,
+            max_grad_norm: 0.5,
+            normalise_advantages: true,
+            target_kl: 0.0,
+        }
+    }
+}
+
+/// Network sizes shared by all algorithms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NetworkConfig {
+    /// Hidden layer widths of the actor and of every critic (CoPO: [256, 256]), tanh.
+    pub hidden: Vec<i64>,
+    /// Initial value of the state-independent log standard deviation of the Gaussian
+    /// policy (-0.5: std 0.61, so few samples of a zero mean leave [-1, 1]).
+    pub init_log_std: f64,
+}
+
+impl Default for NetworkConfig {
+    fn default() -> Self {
+        Self {
+            hidden: vec![256, 256],
+            init_log_std: -0.5,
+        }
+    }
+}
+
+/// The neighbourhood used by MFPO, CoPO and TraCo.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NeighbourhoodConfig {
+    /// Radius in metres of an agent's neighbourhood (the paper's domain: 40 m). Neighbours
+    /// the environment reports farther away are ignored.
+    pub radius: f32,
+    /// At most this many neighbours (the nearest) are fed to the networks; tensors are
+    /// padded to this size and masked.
+    pub max_neighbours: usize,
+}
+
+impl Default for NeighbourhoodConfig {
+    fn default() -> Self {
+        Self {
+            radius: 40.0,
+            max_neighbours: 8,
+        }
+    }
+}
+
+/// Mean-field PPO.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MfpoConfig {
+    /// Neighbours within this distance (metres) enter the mean field (reference: 10 m).
+    pub mean_field_radius: f32,
+}
+
+impl Default for MfpoConfig {
+    fn default() -> Self {
+        Self {
+            mean_field_radius: 10.0,
+        }
+    }
+}
+
+/// CoPO (Peng et al. 2021).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CopoConfig {
+    /// Initial mean of the LCF distribution N(mu, sigma) (reference: 0).
+    pub lcf_init_mean: f64,
+    /// Initial standard deviation of the LCF distribution (reference: 0.1).
+    pub lcf_init_std: f64,
+    /// Adam learning rate of mu and sigma (reference: 1e-4).
+    pub meta_learning_rate: f64,
+    /// Meta-gradient steps on mu and sigma per training iteration (reference: 5).
+    pub meta_iterations: usize,
+    /// Discount of the global critic (reference: 1).
+    pub global_gamma: f64,
+}
+
+impl Default for CopoConfig {
+    fn default() -> Self {
+        Self {
+            lcf_init_mean: 0.0,
+            lcf_init_std: 0.1,
+            meta_learning_rate: 1e-4,
+            meta_iterations: 5,
+            global_gamma: 1.0,
+        }
+    }
+}
+
+/// TraCo. The paper gives none of these sizes; see README "Learners" for the reasons.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TracoConfig {
+    /// Order dimension d_z (z_i in R^{d_z}, tanh-bounded to (-1, 1)).
+    pub order_dim: usize,
+    /// Cross-attention heads.
+    pub heads: usize,
+    /// Width of the attention's queries, keys and values (divisible by `heads`).
+    pub attention_dim: i64,
+    /// Weight alpha of the counterfactual advantage, A = A^s + alpha A^D (eq. 6); forced to 0
+    /// for `traco-nocaf`.
+    pub alpha: f64,
+    /// Order re-issue interval k in steps: an order is held for k steps (Table 1: 1..8).
+    pub order_interval: usize,
+    /// Weight of the coordinator's Q_tot ascent along dQ_tot/dz (eq. 12) in the loss.
+    pub order_ascent_coef: f64,
+}
+
+impl Default for TracoConfig {
+    fn default() -> Self {
+        Self {
+            order_dim: 8,
+            heads: 4,
+            attention_dim: 64,
+            alpha: 0.5,
+            order_interval: 1,
+            order_ascent_coef: 0.1,
+        }
+    }
+}
+
+fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), LearnError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(LearnError::Config(msg()))
+    }
+}
+
+impl LearnConfig {
+    /// Parses a TOML text (then call [`LearnConfig::resolve`]).
+    pub fn from_toml_str(text: &str) -> Result<Self, LearnError> {
+        Ok(toml::from_str(text)?)
+    }
+
+    /// The config as TOML (saved beside each run and inside checkpoints).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a LearnConfig always serialises")
+    }
+
+    /// Validates every value and applies the algorithm's fixed settings
+    /// (`traco-nocaf` gets alpha = 0).
+    pub fn resolve(mut self) -> Result<Self, LearnError> {
+        let p = &self.ppo;
+        check(p.train_batch > 0, || "ppo.train_batch must be > 0".into())?;
+        check(p.minibatch > 0 && p.minibatch <= p.train_batch, || {
+            format!(
+                "ppo.minibatch must be in 1..=train_batch ({}), got {}",
+                p.train_batch, p.minibatch
+            )
+        })?;
+        check(p.epochs > 0, || "ppo.epochs must be > 0".into())?;
+        check(p.learning_rate > 0.0 && p.learning_rate.is_finite(), || {
+            format!("ppo.learning_rate must be > 0, got {}", p.learning_rate)
+        })?;
+        check(p.adam_eps > 0.0, || "ppo.adam_eps must be > 0".into())?;
+        check(p.gamma > 0.0 && p.gamma <= 1.0, || {
+            format!("ppo.gamma must be in (0, 1], got {}", p.gamma)
+        })?;
+        check((0.0..=1.0).contains(&p.gae_lambda), || {
+            format!("ppo.gae_lambda must be in [0, 1], got {}", p.gae_lambda)
+        })?;
+        check(p.clip > 0.0 && p.clip < 1.0, || {
+            format!("ppo.clip must be in (0, 1), got {}", p.clip)
+        })?;
+        for (key, v) in [
+            ("ppo.value_clip", p.value_clip),
+            ("ppo.value_coef", p.value_coef),
+            ("ppo.entropy_coef", p.entropy_coef),
+            ("ppo.max_grad_norm", p.max_grad_norm),
+            ("ppo.target_kl", p.target_kl),
+        ] {
+            check(v >= 0.0 && v.is_finite(), || {
+                format!("{key} must be >= 0, got {v}")
+            })?;
+        }
+        let n = &self.network;
+        check(
+            !n.hidden.is_empty() && n.hidden.iter().all(|&h| h > 0),
+            || {
+                format!(
+                    "network.hidden must be non-empty positive widths, got {:?}",
+                    n.hidden
+                )
+            },
+        )?;
+        check((-5.0..=2.0).contains(&n.init_log_std), || {
+            format!(
+                "network.init_log_std must be in [-5, 2], got {}",
+                n.init_log_std
+            )
+        })?;
+        let nb = &self.neighbourhood;
+        check(nb.radius > 0.0 && nb.radius.is_finite(), || {
+            format!("neighbourhood.radius must be > 0, got {}", nb.radius)
+        })?;
+        check(nb.max_neighbours > 0, || {
+            "neighbourhood.max_neighbours must be > 0".into()
+        })?;
+        check(
+            self.mfpo.mean_field_radius > 0.0 && self.mfpo.mean_field_radius <= nb.radius,
+            || {
+                format!(
+                    "mfpo.mean_field_radius must be in (0, neighbourhood.radius = {}], got {}",
+                    nb.radius, self.mfpo.mean_field_radius
+                )
+            },
+        )?;
+        let c = &self.copo;
+        check(c.lcf_init_std > 0.0, || {
+            "copo.lcf_init_std must be > 0".into()
+        })?;
+        check((-1.0..=1.0).contains(&c.lcf_init_mean), || {
+            "copo.lcf_init_mean must be in [-1, 1]".into()
+        })?;
+        check(c.meta_learning_rate > 0.0, || {
+            "copo.meta_learning_rate must be > 0".into()
+        })?;
+        check(c.global_gamma > 0.0 && c.global_gamma <= 1.0, || {
+            "copo.global_gamma must be in (0, 1]".into()
+        })?;
+        let t = &self.traco;
+        check(t.order_dim > 0, || "traco.order_dim must be > 0".into())?;
+        check(
+            t.heads > 0 && t.attention_dim > 0 && t.attention_dim % t.heads as i64 == 0,
+            || {
+                format!(
+                    "traco.attention_dim ({}) must be a positive multiple of traco.heads ({})",
+                    t.attention_dim, t.heads
+                )
+            },
+        )?;
+        check(t.alpha >= 0.0 && t.alpha.is_finite(), || {
+            "traco.alpha must be >= 0".into()
+        })?;
+        check(t.order_interval >= 1, || {
+            "traco.order_interval must be >= 1".into()
+        })?;
+        check(t.order_ascent_coef >= 0.0, || {
+            "traco.order_ascent_coef must be >= 0".into()
+        })?;
+        if self.algorithm == AlgorithmName::TracoNocaf {
+            self.traco.alpha = 0.0;
+        }
+        Ok(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_reference_settings() {
+        let c = LearnConfig::default().resolve().unwrap();
+        assert_eq!(c.ppo.train_batch, 1024);
+        assert_eq!(c.ppo.minibatch, 512);
+        assert_eq!(c.ppo.epochs, 5);
+        assert_eq!(c.ppo.learning_rate, 3e-4);
+        assert_eq!(c.ppo.gae_lambda, 0.95);
+        assert_eq!(c.ppo.clip, 0.2);
+        assert_eq!(c.ppo.gamma, 0.99);
+        assert_eq!(c.copo.lcf_init_std, 0.1);
+        assert_eq!(c.copo.meta_learning_rate, 1e-4);
+        assert_eq!(c.mfpo.mean_field_radius, 10.0);
+        assert_eq!(c.neighbourhood.radius, 40.0);
+    }
+
+    #[test]
+    fn toml_round_trip_and_errors() {
+        let c = LearnConfig {
+            algorithm: AlgorithmName::TracoNocaf,
+            ..Default::default()
+        };
+        let back = LearnConfig::from_toml_str(&c.to_toml_string()).unwrap();
+        assert_eq!(back, c);
+        assert_eq!(back.resolve().unwrap().traco.alpha, 0.0);
+        assert!(matches!(
+            LearnConfig::from_toml_str("[ppo]\nminibatc = 3\n"),
+            Err(LearnError::ConfigParse(_))
+        ));
+        let bad = LearnConfig::from_toml_str("[ppo]\nminibatch = 4096\n").unwrap();
+        let err = bad.resolve().unwrap_err().to_string();
+        assert!(err.contains("ppo.minibatch"), "{err}");
+        let bad = LearnConfig::from_toml_str("[traco]\nheads = 3\n").unwrap();
+        assert!(bad.resolve().is_err());
+        assert_eq!(
+            "traco-nocaf".parse::<AlgorithmName>().unwrap(),
+            AlgorithmName::TracoNocaf
+        );
+        assert!("ppo".parse::<AlgorithmName>().is_err());
+    }
+}

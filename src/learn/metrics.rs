@@ -1,0 +1,191 @@
+//! Episode metrics (SCENARIOS.md "Metrics") and the `progress.csv` row.
+
+use serde::Serialize;
+
+use crate::env::api::Outcome;
+
+/// What happened in one episode, counted from the agents' [`Outcome`]s.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct EpisodeMetrics {
+    /// The seed the episode was reset with.
+    pub seed: u64,
+    /// Environment steps the episode lasted (T).
+    pub length: usize,
+    /// Agents that appeared in the episode.
+    pub spawned: usize,
+    pub successes: usize,
+    pub crashes: usize,
+    pub out_of_road: usize,
+    pub toll_violations: usize,
+    /// Agents cut off by the horizon or a lost simulator.
+    pub truncated: usize,
+    /// Sum of all agents' rewards.
+    pub total_reward: f64,
+}
+
+impl EpisodeMetrics {
+    /// Counts one finished agent.
+    pub fn record_outcome(&mut self, outcome: Outcome) {
+        match outcome {
+            Outcome::Success => self.successes += 1,
+            Outcome::Crash => self.crashes += 1,
+            Outcome::OutOfRoad => self.out_of_road += 1,
+            Outcome::TollViolation => self.toll_violations += 1,
+            Outcome::Horizon | Outcome::SimulatorLost => self.truncated += 1,
+        }
+    }
+
+    /// Agents that reached their destination / agents spawned.
+    pub fn success_rate(&self) -> f64 {
+        ratio(self.successes, self.spawned)
+    }
+
+    /// Share of spawned agents that did not crash (the paper's non-collision rate).
+    pub fn safety(&self) -> f64 {
+        if self.spawned == 0 {
+            return 1.0;
+        }
+        1.0 - ratio(self.crashes, self.spawned)
+    }
+
+    /// Failures: crashes, out of road, toll violations (truncations are neither success
+    /// nor failure).
+    pub fn failures(&self) -> usize {
+        self.crashes + self.out_of_road + self.toll_violations
+    }
+
+    /// (N_success - N_failure) / T, T the episode length in steps.
+    pub fn efficiency(&self) -> f64 {
+        if self.length == 0 {
+            return 0.0;
+        }
+        (self.successes as f64 - self.failures() as f64) / self.length as f64
+    }
+
+    /// Mean reward per spawned agent.
+    pub fn reward_per_agent(&self) -> f64 {
+        if self.spawned == 0 {
+            0.0
+        } else {
+            self.total_reward / self.spawned as f64
+        }
+    }
+}
+
+fn ratio(a: usize, b: usize) -> f64 {
+    if b == 0 {
+        0.0
+    } else {
+        a as f64 / b as f64
+    }
+}
+
+/// Means over several episodes.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct MetricsSummary {
+    pub episodes: usize,
+    pub success_rate: f64,
+    pub safety: f64,
+    pub efficiency: f64,
+    pub reward_per_agent: f64,
+}
+
+impl MetricsSummary {
+    /// Means of the per-episode metrics (all zero, safety included, with no episode).
+    pub fn of(episodes: &[EpisodeMetrics]) -> Self {
+        let n = episodes.len();
+        if n == 0 {
+            return Self::default();
+        }
+        let mean = |f: fn(&EpisodeMetrics) -> f64| episodes.iter().map(f).sum::<f64>() / n as f64;
+        Self {
+            episodes: n,
+            success_rate: mean(EpisodeMetrics::success_rate),
+            safety: mean(EpisodeMetrics::safety),
+            efficiency: mean(EpisodeMetrics::efficiency),
+            reward_per_agent: mean(EpisodeMetrics::reward_per_agent),
+        }
+    }
+}
+
+/// One row of `progress.csv`, written after every training iteration.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ProgressRow {
+    pub iteration: u64,
+    /// Environment steps so far.
+    pub env_steps: u64,
+    /// Agent-steps so far.
+    pub agent_steps: u64,
+    /// Episodes finished so far.
+    pub episodes: u64,
+    /// Means over the episodes that finished during this iteration (NaN-free: 0 if none).
+    pub success_rate: f64,
+    pub safety: f64,
+    pub efficiency: f64,
+    /// Mean reward per agent-step in this iteration's rollout.
+    pub mean_reward: f64,
+    pub policy_loss: f64,
+    pub value_loss: f64,
+    pub entropy: f64,
+    pub aux_loss: f64,
+    pub approx_kl: f64,
+    pub clip_fraction: f64,
+    /// Environment steps per second over this iteration (collection + update).
+    pub steps_per_second: f64,
+}
+
+impl ProgressRow {
+    /// The CSV header, matching [`ProgressRow::csv_line`].
+    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,steps_per_second";
+
+    /// The row as one CSV line (no newline).
+    pub fn csv_line(&self) -> String {
+        format!(
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2}",
+            self.iteration,
+            self.env_steps,
+            self.agent_steps,
+            self.episodes,
+            self.success_rate,
+            self.safety,
+            self.efficiency,
+            self.mean_reward,
+            self.policy_loss,
+            self.value_loss,
+            self.entropy,
+            self.aux_loss,
+            self.approx_kl,
+            self.clip_fraction,
+            self.steps_per_second
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_follow_the_definitions() {
+        let mut m = EpisodeMetrics {
+            length: 100,
+            spawned: 10,
+            ..Default::default()
+        };
+        for o in [Outcome::Success; 6] {
+            m.record_outcome(o);
+        }
+        m.record_outcome(Outcome::Crash);
+        m.record_outcome(Outcome::OutOfRoad);
+        m.record_outcome(Outcome::Horizon);
+        m.record_outcome(Outcome::Horizon);
+        assert_eq!(m.success_rate(), 0.6);
+        assert!((m.safety() - 0.9).abs() < 1e-12);
+        assert!((m.efficiency() - 0.04).abs() < 1e-12);
+        let header_cols = ProgressRow::CSV_HEADER.split(',').count();
+        assert_eq!(
+            ProgressRow::default().csv_line().split(',').count(),
+            header_cols
+        );
+    }
+}

@@ -1,0 +1,224 @@
+//! The learners: one PPO core shared by five multi-agent algorithms.
+//!
+//! Data flows one way: an [`crate::env::api::ParallelEnv`] is driven by the
+//! [`collector::RolloutCollector`], which cuts every agent's life into
+//! [`buffer::Trajectory`] pieces (agents spawn and finish at any step); an algorithm
+//! ([`Learner`]) turns a [`buffer::Rollout`] into advantages and PPO updates; the
+//! [`trainer::Trainer`] loops, logs [`metrics::ProgressRow`]s and writes atomic
+//! [`checkpoint`]s.
+//!
+//! | module | responsibility |
+//! |---|---|
+//! | [`config`] | TOML config with defaults and `resolve()` |
+//! | [`buffer`] | per-agent steps and trajectories, flattening into tensors |
+//! | [`collector`] | the rollout collector over any `ParallelEnv` |
+//! | [`gae`] | GAE(lambda) over one trajectory, with its bootstrap |
+//! | [`policy`] | the shared Gaussian policy |
+//! | [`nets`] | MLP and masked cross-attention |
+//! | [`optim`] | Adam whose moments can be checkpointed |
+//! | [`ppo`] | clipped surrogate, value loss, minibatch epochs |
+//! | [`ippo`], [`mfpo`], [`copo`], [`traco`] | the algorithms, one file each |
+//! | [`checkpoint`] | atomic save / load |
+//! | [`trainer`] | training loop and deterministic evaluation |
+//! | [`metrics`] | episode metrics and the `progress.csv` row |
+
+pub mod buffer;
+// pub mod checkpoint;
+pub mod collector;
+pub mod config;
+// pub mod copo;
+pub mod gae;
+pub mod ippo;
+pub mod metrics;
+// pub mod mfpo;
+pub mod nets;
+pub mod optim;
+pub mod policy;
+pub mod ppo;
+// pub mod traco;
+// pub mod trainer;
+
+use rand_chacha::ChaCha8Rng;
+
+use crate::env::api::AgentId;
+pub use buffer::{AgentState, Rollout};
+pub use config::{AlgorithmName, LearnConfig};
+
+/// Errors of the learning layer.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnError {
+    /// The config is invalid; the message names the key and the accepted range.
+    #[error("invalid learner config: {0}")]
+    Config(String),
+    /// The TOML text could not be parsed into a config.
+    #[error("cannot parse learner config: {0}")]
+    ConfigParse(#[from] toml::de::Error),
+    /// A libtorch operation failed (shape mismatch, missing variable, ...).
+    #[error("libtorch error: {0}")]
+    Torch(#[from] tch::TchError),
+    /// The environment broke the contract the learner relies on.
+    #[error("environment contract violated: {0}")]
+    EnvContract(String),
+    /// The environment itself returned an error.
+    #[error("environment error: {0}")]
+    Env(#[source] Box<dyn std::error::Error + Send + Sync>),
+    /// Writing a checkpoint failed; the previous checkpoint at `path` is untouched.
+    #[error(
+        "cannot write checkpoint {path}: {source} (the previous checkpoint, if any, is intact)"
+    )]
+    CheckpointWrite {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Reading a checkpoint failed or the file is not a valid checkpoint.
+    #[error("cannot read checkpoint {path}: {reason}")]
+    CheckpointRead {
+        path: std::path::PathBuf,
+        reason: String,
+    },
+    /// A non-finite number appeared in a loss or an advantage.
+    #[error("numerical failure: {0}")]
+    NonFinite(String),
+}
+
+/// How the policy picks actions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActMode {
+    /// Sample from the Gaussian (training).
+    Sample,
+    /// Take the Gaussian's mean (evaluation).
+    Deterministic,
+}
+
+/// What an agent's actor was conditioned on, beyond its own observation.
+///
+/// The collector stores it with the step so the update recomputes exactly the inputs the
+/// action was sampled with.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ActorContext {
+    /// Values appended to the observation for the actor (CoPO's phi, TraCo's order z).
+    pub extra: Vec<f32>,
+    /// The state the extra values were computed from, when the update must recompute them
+    /// with gradient (TraCo: the neighbourhood at the step the held order was issued).
+    pub source: Option<std::sync::Arc<AgentState>>,
+}
+
+/// One agent's decision for one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// The unbounded Gaussian sample (or the mean); the env receives it clipped to [-1, 1].
+    pub raw_action: [f32; 2],
+    /// log pi(raw_action | inputs), of the unclipped sample.
+    pub log_prob: f32,
+    pub context: ActorContext,
+}
+
+/// Diagnostics of one update; the same names for every algorithm.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct UpdateStats {
+    /// Clipped-surrogate loss (to minimise), mean over minibatches of the last epoch.
+    pub policy_loss: f64,
+    /// Sum of the algorithm's critic losses.
+    pub value_loss: f64,
+    /// Mean policy entropy.
+    pub entropy: f64,
+    /// The algorithm's extra loss: TraCo's Q_tot MSE (eq. 11), CoPO's meta objective, else 0.
+    pub aux_loss: f64,
+    /// Approximate KL(old || new), the (ratio - 1) - log(ratio) estimator.
+    pub approx_kl: f64,
+    /// Share of samples whose ratio left [1 - clip, 1 + clip].
+    pub clip_fraction: f64,
+    /// Mean advantage before normalisation.
+    pub advantage_mean: f64,
+    /// Number of agent-steps in the update.
+    pub samples: usize,
+}
+
+/// A multi-agent learner: one policy shared by all agents, plus the algorithm's critics.
+///
+/// The trainer only talks to this trait, so any of the five algorithms runs by name
+/// ([`build_learner`]).
+pub trait Learner {
+    /// The algorithm's name as used in configs and logs.
+    fn name(&self) -> AlgorithmName;
+
+    /// Chooses actions for the live agents (`agents` in a deterministic order).
+    fn act(
+        &mut self,
+        agents: &[(&AgentId, &AgentState)],
+        mode: ActMode,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Vec<Decision>, LearnError>;
+
+    /// Forgets the per-agent memory of an agent that finished (held orders, LCFs).
+    fn agent_finished(&mut self, id: &AgentId);
+
+    /// Forgets all per-agent memory (a new episode reuses agent ids).
+    fn episode_reset(&mut self);
+
+    /// One training iteration over a rollout: advantages, then PPO epochs.
+    fn update(
+        &mut self,
+        rollout: &Rollout,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<UpdateStats, LearnError>;
+
+    /// The variables (weights) and the optimisers' state, for checkpoints.
+    fn model(&self) -> &Model;
+    fn model_mut(&mut self) -> &mut Model;
+}
+
+/// Weights and optimisers of a learner, in one `VarStore` with named sub-paths.
+pub struct Model {
+    pub vs: tch::nn::VarStore,
+    /// The optimisers, each with a name used in checkpoints ("main", "lcf").
+    pub optimisers: Vec<(String, optim::Adam)>,
+}
+
+/// Builds the learner named in the config for observations of `obs_size` values.
+pub fn build_learner(
+    config: &LearnConfig,
+    obs_size: usize,
+) -> Result<Box<dyn Learner>, LearnError> {
+    let config = config.clone().resolve()?;
+    tch::manual_seed(config.seed as i64);
+    if config.torch_threads > 0 {
+        tch::set_num_threads(config.torch_threads);
+    }
+    Ok(match config.algorithm {
+        AlgorithmName::Ippo => Box::new(ippo::Ippo::new(&config, obs_size)?),
+        other => {
+            return Err(LearnError::Config(format!(
+                "algorithm {other} is not implemented yet"
+            )))
+        }
+    })
+}
+
+impl Model {
+    /// A model whose "main" optimiser (PPO learning rate) covers every variable except
+    /// those under the `exclude` path prefixes (e.g. CoPO's `lcf`, which has its own).
+    pub fn new(vs: tch::nn::VarStore, ppo: &config::PpoConfig, exclude: &[&str]) -> Self {
+        let params: Vec<(String, tch::Tensor)> = vs
+            .variables()
+            .into_iter()
+            .filter(|(name, _)| !exclude.iter().any(|p| name.starts_with(&format!("{p}."))))
+            .collect();
+        let main = optim::Adam::new(params, ppo.learning_rate, ppo.adam_eps, ppo.max_grad_norm);
+        Self {
+            vs,
+            optimisers: vec![("main".to_string(), main)],
+        }
+    }
+
+    /// The optimiser called `name`.
+    pub fn optimiser(&mut self, name: &str) -> &mut optim::Adam {
+        &mut self
+            .optimisers
+            .iter_mut()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("no optimiser {name}"))
+            .1
+    }
+}
