@@ -23,20 +23,20 @@
 //! | [`metrics`] | episode metrics and the `progress.csv` row |
 
 pub mod buffer;
-// pub mod checkpoint;
+pub mod checkpoint;
 pub mod collector;
 pub mod config;
 // pub mod copo;
 pub mod gae;
 pub mod ippo;
 pub mod metrics;
-// pub mod mfpo;
+pub mod mfpo;
 pub mod nets;
 pub mod optim;
 pub mod policy;
 pub mod ppo;
 // pub mod traco;
-// pub mod trainer;
+pub mod trainer;
 
 use rand_chacha::ChaCha8Rng;
 
@@ -188,6 +188,7 @@ pub fn build_learner(
     }
     Ok(match config.algorithm {
         AlgorithmName::Ippo => Box::new(ippo::Ippo::new(&config, obs_size)?),
+        AlgorithmName::Mfpo => Box::new(mfpo::Mfpo::new(&config, obs_size)?),
         other => {
             return Err(LearnError::Config(format!(
                 "algorithm {other} is not implemented yet"
