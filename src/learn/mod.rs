@@ -35,7 +35,7 @@ pub mod nets;
 pub mod optim;
 pub mod policy;
 pub mod ppo;
-// pub mod traco;
+pub mod traco;
 pub mod trainer;
 
 use rand_chacha::ChaCha8Rng;
@@ -189,6 +189,9 @@ pub fn build_learner(
     Ok(match config.algorithm {
         AlgorithmName::Ippo => Box::new(ippo::Ippo::new(&config, obs_size)?),
         AlgorithmName::Mfpo => Box::new(mfpo::Mfpo::new(&config, obs_size)?),
+        AlgorithmName::Traco | AlgorithmName::TracoNocaf => {
+            Box::new(traco::Traco::new(&config, obs_size)?)
+        }
         other => {
             return Err(LearnError::Config(format!(
                 "algorithm {other} is not implemented yet"

@@ -1,0 +1,585 @@
+//! TraCo: a virtual traffic coordinator issues each agent an order z_i; agents act on
+//! (o_i, z_i); a counterfactual advantage credits each agent with its contribution to the
+//! team in its domain (paper sections 3.1, 3.2, appendix 8.1).
+//!
+//! Networks (all under one `VarStore`, named sub-paths):
+//! - `coordinator`: z_i = tanh(MLP([o_i, CrossAttention(q = o_i, k/v = s_i)])) in
+//!   (-1, 1)^{d_z} (sec. 3.1). s_i are the observations of the agents within 40 m (each
+//!   token [o_j, relative position / radius]), padded and masked; a learned empty slot
+//!   makes zero neighbours well defined ([`CrossAttention`]).
+//! - `actor`: pi(a | o_i, z_i), the shared Gaussian policy (eq. 1).
+//! - `critic`: V_i(o_i) for the individual advantage A^s (eq. 7).
+//! - `v_tot`: V_tot(s_i), centralised over the domain (eq. 8), trained on the domain reward
+//!   r_tot = r_i + sum of the rewards of the agents within 40 m (sec. 3.2) with GAE
+//!   returns.
+//! - `q_tot`: Q_tot(s_i, a_i, a_-i) (eq. 9), trained by MSE towards
+//!   r_tot + gamma V_tot(s_{t+1}) (eq. 10-11).
+//!
+//! The domain s_i enters V_tot and Q_tot as a permutation-invariant mean pool: [o_i, mean of
+//! the neighbour tokens, mean of the neighbours' actions (Q_tot only), neighbour count /
+//! max_neighbours]. The other agents' actions a_-i are the ones they took at that step, so
+//! they stay fixed when a_i is varied.
+//!
+//! Counterfactual advantage (eq. 5): A^D = Q_tot(s_i, a_i, a_-i) - Q_tot(s_i, a_i^-, a_-i)
+//! where a_i is the action actually taken under the order z_i and a_i^- = clip(mu(o_i, z^-))
+//! is the policy mean under the **null order z^- = 0** (the centre of the order box: the
+//! actor "acting on its own observation"). Using the taken action (not the mean under z_i)
+//! makes A^D depend on the sampled action, so it carries credit into the policy gradient.
+//! A_i = A^s + alpha A^D (eq. 6), then standardised per minibatch.
+//!
+//! Coordinator training: through the PPO loss (z is recomputed with gradient from the state
+//! the order was issued in), plus the ascent of eq. (12): the coordinator follows
+//! dQ_tot(s_i, clip(mu(o_i, z_i)), a_-i)/dz_i. That gradient is taken w.r.t. z_i only and
+//! applied to the coordinator's parameters through z_i (DDPG-style), so the actor and Q_tot
+//! are not moved by it.
+//!
+//! Orders are re-issued every k = `traco.order_interval` steps and held in between
+//! (Table 1). An update invalidates held orders (they were issued by the old coordinator),
+//! so every agent gets a fresh order at the next step.
+//!
+//! `traco-nocaf` (the paper's ablation) is the same network with alpha = 0: no A^D, no
+//! eq.-12 term, Q_tot not trained.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use rand_chacha::ChaCha8Rng;
+use tch::nn::{self, Module};
+use tch::{Device, Kind, Tensor};
+
+use super::buffer::{
+    neighbour_tensors, obs_matrix, to_vec, token_size, vector, CommonBatch, NeighbourTensors,
+    Rollout,
+};
+use super::config::LearnConfig;
+use super::gae::gae_batch;
+use super::ippo::mean;
+use super::nets::{CrossAttention, Mlp};
+use super::policy::{decide, GaussianPolicy};
+use super::ppo::{actor_terms, run_epochs, value_loss, MinibatchLoss};
+use super::{
+    ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
+    UpdateStats,
+};
+use crate::env::api::AgentId;
+
+/// Eq. (5): A^D = Q(a_taken) - Q(a_null), with `q` evaluating the team value for the
+/// agent's own action while everything else (state, others' actions) is held fixed.
+pub fn counterfactual_advantage(
+    q: impl Fn(&Tensor) -> Tensor,
+    taken: &Tensor,
+    null_order_action: &Tensor,
+) -> Tensor {
+    q(taken) - q(null_order_action)
+}
+
+/// The coordinator f_phi(o_i, s_i) (sec. 3.1).
+#[derive(Debug)]
+pub struct Coordinator {
+    attention: CrossAttention,
+    order: Mlp,
+}
+
+impl Coordinator {
+    pub fn new(p: &nn::Path, obs_size: i64, config: &LearnConfig) -> Self {
+        let t = &config.traco;
+        let attention = CrossAttention::new(
+            &(p / "attention"),
+            obs_size,
+            token_size(obs_size as usize) as i64,
+            t.attention_dim,
+            t.heads as i64,
+        );
+        let order = Mlp::new(
+            &(p / "order"),
+            obs_size + t.attention_dim,
+            &config.network.hidden,
+            t.order_dim as i64,
+            1.0,
+        );
+        Self { attention, order }
+    }
+
+    /// z = tanh(MLP([o, attention(o, s)])), `[N, d_z]`.
+    pub fn orders(&self, obs: &Tensor, nb: &NeighbourTensors) -> Tensor {
+        let context = self.attention.forward(obs, &nb.tokens, &nb.mask);
+        self.order
+            .forward(&Tensor::cat(&[obs.shallow_clone(), context], 1))
+            .tanh()
+    }
+}
+
+/// Mean pool of a padded neighbourhood: (mean token `[N, T]`, mean action `[N, 2]`,
+/// count / M `[N, 1]`), zeros when there are no neighbours.
+fn pool(nb: &NeighbourTensors) -> (Tensor, Tensor, Tensor) {
+    let m = nb.mask.size()[1].max(1) as f64;
+    let mask = nb.mask.unsqueeze(-1);
+    let count = mask.sum_dim_intlist(&[1i64][..], false, Kind::Float);
+    let denom = count.clamp_min(1.0);
+    let tokens = (&nb.tokens * &mask).sum_dim_intlist(&[1i64][..], false, Kind::Float) / &denom;
+    let actions = (&nb.actions * &mask).sum_dim_intlist(&[1i64][..], false, Kind::Float) / &denom;
+    (tokens, actions, count / m)
+}
+
+#[derive(Debug, Clone)]
+struct HeldOrder {
+    z: Vec<f32>,
+    source: Arc<AgentState>,
+    age: usize,
+}
+
+/// TraCo's networks.
+#[derive(Debug)]
+pub struct TracoNets {
+    pub coordinator: Coordinator,
+    pub actor: GaussianPolicy,
+    pub critic: Mlp,
+    pub v_tot: Mlp,
+    pub q_tot: Mlp,
+}
+
+impl TracoNets {
+    /// V_tot(s_i) from [o_i, pooled tokens, count].
+    pub fn v_tot_of(&self, obs: &Tensor, nb: &NeighbourTensors) -> Tensor {
+        let (tokens, _, count) = pool(nb);
+        self.v_tot
+            .forward(&Tensor::cat(&[obs.shallow_clone(), tokens, count], 1))
+            .squeeze_dim(-1)
+    }
+
+    /// Q_tot(s_i, a_i, a_-i) from [o_i, a_i, pooled tokens, pooled others' actions, count].
+    pub fn q_tot_of(&self, obs: &Tensor, own_action: &Tensor, nb: &NeighbourTensors) -> Tensor {
+        let (tokens, actions, count) = pool(nb);
+        self.q_tot
+            .forward(&Tensor::cat(
+                &[
+                    obs.shallow_clone(),
+                    own_action.shallow_clone(),
+                    tokens,
+                    actions,
+                    count,
+                ],
+                1,
+            ))
+            .squeeze_dim(-1)
+    }
+}
+
+/// TraCo's networks and per-agent order memory.
+pub struct Traco {
+    config: LearnConfig,
+    algorithm: AlgorithmName,
+    obs_size: usize,
+    model: Model,
+    nets: TracoNets,
+    held: HashMap<AgentId, HeldOrder>,
+}
+
+impl Traco {
+    pub fn new(config: &LearnConfig, obs_size: usize) -> Result<Self, LearnError> {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let root = vs.root();
+        let d = obs_size as i64;
+        let t = token_size(obs_size) as i64;
+        let dz = config.traco.order_dim as i64;
+        let hidden = &config.network.hidden;
+        let coordinator = Coordinator::new(&(&root / "coordinator"), d, config);
+        let actor = GaussianPolicy::new(
+            &(&root / "actor"),
+            d + dz,
+            hidden,
+            config.network.init_log_std,
+        );
+        let critic = Mlp::new(&(&root / "critic"), d, hidden, 1, 1.0);
+        let v_tot = Mlp::new(&(&root / "v_tot"), d + t + 1, hidden, 1, 1.0);
+        let q_tot = Mlp::new(&(&root / "q_tot"), d + 2 + t + 2 + 1, hidden, 1, 1.0);
+        Ok(Self {
+            model: Model::new(vs, &config.ppo, &[]),
+            config: config.clone(),
+            algorithm: config.algorithm,
+            obs_size,
+            nets: TracoNets {
+                coordinator,
+                actor,
+                critic,
+                v_tot,
+                q_tot,
+            },
+            held: HashMap::new(),
+        })
+    }
+
+    fn caf_enabled(&self) -> bool {
+        self.config.traco.alpha > 0.0
+    }
+
+    fn obs(&self, states: &[&AgentState]) -> Tensor {
+        obs_matrix(
+            states.iter().map(|s| (s.obs.as_slice(), &[][..])),
+            self.obs_size,
+        )
+    }
+
+    fn neighbourhoods(
+        &self,
+        states: &[&AgentState],
+        actions: Option<&[&[[f32; 2]]]>,
+    ) -> NeighbourTensors {
+        let nb = &self.config.neighbourhood;
+        neighbour_tensors(states, actions, self.obs_size, nb.max_neighbours, nb.radius)
+    }
+
+    fn null_orders(&self, n: i64) -> Tensor {
+        Tensor::zeros(
+            &[n, self.config.traco.order_dim as i64],
+            (Kind::Float, Device::Cpu),
+        )
+    }
+
+    fn batch_values(&self, f: impl Fn() -> Tensor, n: usize) -> Vec<f32> {
+        if n == 0 {
+            Vec::new()
+        } else {
+            to_vec(&tch::no_grad(f))
+        }
+    }
+}
+
+impl Learner for Traco {
+    fn name(&self) -> AlgorithmName {
+        self.algorithm
+    }
+
+    fn act(
+        &mut self,
+        agents: &[(&AgentId, &AgentState)],
+        mode: ActMode,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Vec<Decision>, LearnError> {
+        if agents.is_empty() {
+            return Ok(Vec::new());
+        }
+        // Sec. 3.1 / Table 1: issue orders to agents without a valid one, hold the rest.
+        let k = self.config.traco.order_interval;
+        let due: Vec<usize> = (0..agents.len())
+            .filter(|&i| self.held.get(agents[i].0).map_or(true, |h| h.age >= k))
+            .collect();
+        if !due.is_empty() {
+            let states: Vec<&AgentState> = due.iter().map(|&i| agents[i].1).collect();
+            let z = tch::no_grad(|| {
+                self.nets
+                    .coordinator
+                    .orders(&self.obs(&states), &self.neighbourhoods(&states, None))
+            });
+            let z = to_vec(&z);
+            for (row, &i) in due.iter().enumerate() {
+                let dz = self.config.traco.order_dim;
+                self.held.insert(
+                    agents[i].0.clone(),
+                    HeldOrder {
+                        z: z[row * dz..(row + 1) * dz].to_vec(),
+                        source: Arc::new(agents[i].1.clone()),
+                        age: 0,
+                    },
+                );
+            }
+        }
+        let orders: Vec<HeldOrder> = agents
+            .iter()
+            .map(|(id, _)| self.held[*id].clone())
+            .collect();
+        let inputs = obs_matrix(
+            agents
+                .iter()
+                .zip(&orders)
+                .map(|((_, s), h)| (s.obs.as_slice(), h.z.as_slice())),
+            self.obs_size + self.config.traco.order_dim,
+        );
+        let decisions = decide(&self.nets.actor, &inputs, mode, rng)
+            .into_iter()
+            .zip(orders)
+            .map(|((raw_action, log_prob), h)| Decision {
+                raw_action,
+                log_prob,
+                context: ActorContext {
+                    extra: h.z,
+                    source: Some(h.source),
+                },
+            })
+            .collect();
+        for (id, _) in agents {
+            if let Some(h) = self.held.get_mut(*id) {
+                h.age += 1;
+            }
+        }
+        Ok(decisions)
+    }
+
+    fn agent_finished(&mut self, id: &AgentId) {
+        self.held.remove(id);
+    }
+
+    fn episode_reset(&mut self) {
+        self.held.clear();
+    }
+
+    fn update(
+        &mut self,
+        rollout: &Rollout,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<UpdateStats, LearnError> {
+        let cfg = self.config.ppo.clone();
+        let (gamma, lambda) = (cfg.gamma as f32, cfg.gae_lambda as f32);
+        let alpha = self.config.traco.alpha;
+        let ascent = self.config.traco.order_ascent_coef;
+        let caf = self.caf_enabled();
+        let batch = CommonBatch::new(rollout);
+        let n = batch.len;
+        let steps: Vec<_> = rollout.steps().collect();
+        let states: Vec<&AgentState> = steps.iter().map(|s| &s.state).collect();
+        let sources: Vec<&AgentState> = steps
+            .iter()
+            .map(|s| s.context.source.as_deref().unwrap_or(&s.state))
+            .collect();
+        let nb_actions: Vec<&[[f32; 2]]> = steps
+            .iter()
+            .map(|s| s.neighbour_actions.as_slice())
+            .collect();
+        let obs = self.obs(&states);
+        let nb = self.neighbourhoods(&states, Some(&nb_actions));
+        let src_obs = self.obs(&sources);
+        let src_nb = self.neighbourhoods(&sources, None);
+        let taken =
+            super::buffer::action_matrix(steps.iter().map(|s| &s.raw_action)).clamp(-1.0, 1.0);
+        let boot: Vec<&AgentState> = rollout.bootstraps().into_iter().map(|(_, s)| s).collect();
+        let boot_obs = self.obs(&boot);
+        let boot_nb = self.neighbourhoods(&boot, None);
+
+        // A^s: own reward, V_i(o_i) (eq. 7).
+        let values = self.batch_values(|| self.nets.critic.forward(&obs).squeeze_dim(-1), n);
+        let next_v = rollout.bootstrap_values(&self.batch_values(
+            || self.nets.critic.forward(&boot_obs).squeeze_dim(-1),
+            boot.len(),
+        ));
+        let (adv_s, ret) = gae_batch(
+            &batch.spans,
+            &batch.rewards,
+            &values,
+            &next_v,
+            gamma,
+            lambda,
+        );
+
+        // V_tot on the domain reward r_tot (eq. 8), and the Q_tot target r_tot + gamma V_tot(s') (eq. 10).
+        let r_tot: Vec<f32> = steps
+            .iter()
+            .map(|s| s.reward + s.neighbour_rewards.iter().sum::<f32>())
+            .collect();
+        let v_tot = self.batch_values(|| self.nets.v_tot_of(&obs, &nb), n);
+        let next_v_tot = rollout.bootstrap_values(
+            &self.batch_values(|| self.nets.v_tot_of(&boot_obs, &boot_nb), boot.len()),
+        );
+        let (_, ret_tot) = gae_batch(&batch.spans, &r_tot, &v_tot, &next_v_tot, gamma, lambda);
+        let mut q_target = vec![0f32; n];
+        for (span, &after) in batch.spans.iter().zip(&next_v_tot) {
+            for t in span.clone() {
+                let next = if t + 1 < span.end {
+                    v_tot[t + 1]
+                } else {
+                    after
+                };
+                q_target[t] = r_tot[t] + gamma * next;
+            }
+        }
+
+        // A^D (eq. 5) with the null order z^- = 0, and A = A^s + alpha A^D (eq. 6).
+        let adv_d = if caf && n > 0 {
+            to_vec(&tch::no_grad(|| {
+                let null_action = self
+                    .nets
+                    .actor
+                    .mean(&Tensor::cat(
+                        &[obs.shallow_clone(), self.null_orders(n as i64)],
+                        1,
+                    ))
+                    .clamp(-1.0, 1.0);
+                counterfactual_advantage(|a| self.nets.q_tot_of(&obs, a, &nb), &taken, &null_action)
+            }))
+        } else {
+            vec![0.0; n]
+        };
+        let adv: Vec<f32> = adv_s
+            .iter()
+            .zip(&adv_d)
+            .map(|(s, d)| s + alpha as f32 * d)
+            .collect();
+        let (adv_t, ret_t, old_v) = (vector(&adv), vector(&ret), vector(&values));
+        let (ret_tot_t, old_v_tot, q_target_t) =
+            (vector(&ret_tot), vector(&v_tot), vector(&q_target));
+
+        // Update: eq. (1) through the recomputed orders, the critics, eq. (11) and eq. (12).
+        let nets = &self.nets;
+        let opt = self.model.optimiser("main");
+        let mut stats = run_epochs(&cfg, n, rng, &mut [opt], |idx| {
+            let sel = |t: &Tensor| t.index_select(0, idx);
+            let sel_nb = |t: &NeighbourTensors| NeighbourTensors {
+                tokens: sel(&t.tokens),
+                mask: sel(&t.mask),
+                actions: sel(&t.actions),
+            };
+            let (o, mb_nb, mb_src_nb) = (sel(&obs), sel_nb(&nb), sel_nb(&src_nb));
+            let z = nets.coordinator.orders(&sel(&src_obs), &mb_src_nb);
+            let actor_in = Tensor::cat(&[o.shallow_clone(), z.shallow_clone()], 1);
+            let (surrogate, entropy) = actor_terms(
+                &cfg,
+                &nets.actor,
+                &actor_in,
+                &sel(&batch.actions),
+                &sel(&batch.old_log_prob),
+                &sel(&adv_t),
+            );
+            let v = nets.critic.forward(&o).squeeze_dim(-1);
+            let vt = nets.v_tot_of(&o, &mb_nb);
+            let critics = value_loss(&v, &sel(&old_v), &sel(&ret_t), cfg.value_clip)
+                + value_loss(&vt, &sel(&old_v_tot), &sel(&ret_tot_t), cfg.value_clip);
+            let (aux, aux_log) = if caf {
+                // Eq. (11): MSE of Q_tot towards r_tot + gamma V_tot(s_{t+1}).
+                let q = nets.q_tot_of(&o, &sel(&taken), &mb_nb);
+                let q_loss = (q - sel(&q_target_t)).square().mean(Kind::Float);
+                // Eq. (12): ascend Q_tot along dQ/dz, applied to the coordinator only.
+                let z_leaf = z.detach().set_requires_grad(true);
+                let a_mu = nets
+                    .actor
+                    .mean(&Tensor::cat(
+                        &[o.shallow_clone(), z_leaf.shallow_clone()],
+                        1,
+                    ))
+                    .clamp(-1.0, 1.0);
+                let q_of_z = nets.q_tot_of(&o, &a_mu, &mb_nb).sum(Kind::Float);
+                let dq_dz = Tensor::f_run_backward(&[q_of_z], &[&z_leaf], false, false)?.remove(0);
+                let order_ascent = -(&z * dq_dz.detach())
+                    .sum_dim_intlist(&[1i64][..], false, Kind::Float)
+                    .mean(Kind::Float);
+                let log = q_loss.double_value(&[]);
+                (q_loss * cfg.value_coef + order_ascent * ascent, log)
+            } else {
+                (Tensor::from(0f32), 0.0)
+            };
+            Ok(MinibatchLoss::compose(
+                &cfg, surrogate, critics, entropy, aux, aux_log,
+            ))
+        })?;
+
+        // Held orders came from the old coordinator: re-issue at the next step.
+        self.held.clear();
+
+        // Log.
+        stats.advantage_mean = mean(&adv);
+        Ok(stats)
+    }
+
+    fn model(&self) -> &Model {
+        &self.model
+    }
+
+    fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::buffer::NeighbourState;
+    use rand::SeedableRng;
+
+    /// A hand-made team value: the agent's own action a should be (0.5, -0.5); the others'
+    /// fixed actions add a constant. A^D = Q(taken) - Q(null) must cancel the constant.
+    #[test]
+    fn counterfactual_advantage_against_a_hand_made_q() {
+        let others = Tensor::of_slice(&[3.0f32, -1.0]); // fixed contribution per sample
+        let target = Tensor::of_slice(&[0.5f32, -0.5]).reshape(&[1, 2]);
+        let q = |a: &Tensor| {
+            -(a - &target)
+                .square()
+                .sum_dim_intlist(&[1i64][..], false, Kind::Float)
+                + &others
+        };
+        let taken = Tensor::of_slice(&[0.5f32, -0.5, 1.0, 1.0]).reshape(&[2, 2]);
+        let null = Tensor::of_slice(&[0.0f32, 0.0, 0.0, 0.0]).reshape(&[2, 2]);
+        let ad = to_vec(&counterfactual_advantage(q, &taken, &null));
+        // sample 0: Q(taken) = 0 + 3, Q(null) = -0.5 + 3 -> 0.5
+        // sample 1: Q(taken) = -(0.25 + 2.25) - 1 = -3.5, Q(null) = -0.5 - 1 -> -2.0
+        assert!(
+            (ad[0] - 0.5).abs() < 1e-6 && (ad[1] + 2.0).abs() < 1e-6,
+            "{ad:?}"
+        );
+    }
+
+    fn state(obs: Vec<f32>, neighbours: usize) -> AgentState {
+        AgentState {
+            neighbours: (0..neighbours)
+                .map(|k| NeighbourState {
+                    id: AgentId(format!("n{k}")),
+                    obs: vec![0.1 * k as f32; obs.len()],
+                    relative_position: [k as f32 + 1.0, 0.0],
+                    distance: k as f32 + 1.0,
+                    last_action: [0.0, 0.0],
+                })
+                .collect(),
+            obs,
+        }
+    }
+
+    fn small(k: usize) -> Traco {
+        let mut c = LearnConfig {
+            algorithm: AlgorithmName::Traco,
+            ..Default::default()
+        };
+        c.network.hidden = vec![16];
+        c.traco.order_interval = k;
+        tch::manual_seed(11);
+        Traco::new(&c.resolve().unwrap(), 3).unwrap()
+    }
+
+    #[test]
+    fn orders_are_held_for_k_steps_and_finite_with_zero_neighbours() {
+        let mut t = small(3);
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let id = AgentId("a".into());
+        let mut zs = Vec::new();
+        for step in 0..7 {
+            // The state changes every step; the order may only change at steps 0, 3, 6.
+            let s = state(vec![0.1 * step as f32, 0.5, 0.9], step % 3);
+            let d = t
+                .act(&[(&id, &s)], ActMode::Deterministic, &mut rng)
+                .unwrap();
+            assert!(d[0]
+                .context
+                .extra
+                .iter()
+                .all(|v| v.is_finite() && v.abs() < 1.0));
+            assert!(d[0].raw_action.iter().all(|v| v.is_finite()));
+            zs.push(d[0].context.extra.clone());
+        }
+        assert_eq!(zs[0], zs[1]);
+        assert_eq!(zs[1], zs[2]);
+        assert_ne!(zs[2], zs[3], "order re-issued at step 3");
+        assert_eq!(zs[3], zs[5]);
+        assert_ne!(zs[5], zs[6]);
+        t.agent_finished(&id);
+        assert!(t.held.is_empty());
+    }
+
+    #[test]
+    fn the_ablation_has_no_counterfactual_term() {
+        let mut c = LearnConfig {
+            algorithm: AlgorithmName::TracoNocaf,
+            ..Default::default()
+        };
+        c.traco.alpha = 0.7;
+        let t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
+        assert!(!t.caf_enabled());
+        assert_eq!(t.name(), AlgorithmName::TracoNocaf);
+    }
+}
