@@ -26,7 +26,7 @@ pub mod buffer;
 pub mod checkpoint;
 pub mod collector;
 pub mod config;
-// pub mod copo;
+pub mod copo;
 pub mod gae;
 pub mod ippo;
 pub mod metrics;
@@ -189,13 +189,9 @@ pub fn build_learner(
     Ok(match config.algorithm {
         AlgorithmName::Ippo => Box::new(ippo::Ippo::new(&config, obs_size)?),
         AlgorithmName::Mfpo => Box::new(mfpo::Mfpo::new(&config, obs_size)?),
+        AlgorithmName::Copo => Box::new(copo::Copo::new(&config, obs_size)?),
         AlgorithmName::Traco | AlgorithmName::TracoNocaf => {
             Box::new(traco::Traco::new(&config, obs_size)?)
-        }
-        other => {
-            return Err(LearnError::Config(format!(
-                "algorithm {other} is not implemented yet"
-            )))
         }
     })
 }
