@@ -72,6 +72,9 @@ pub struct StepResult {
     pub rewards: BTreeMap<AgentId, f32>,
     pub terminations: BTreeMap<AgentId, bool>,
     pub truncations: BTreeMap<AgentId, bool>,
+    /// Infos of the agents that acted, and also of the agents that spawned in this step (so
+    /// learners know a new agent's neighbours at its first action; a learner treats a
+    /// missing info as "no neighbours").
     pub infos: BTreeMap<AgentId, AgentInfo>,
 }
 
