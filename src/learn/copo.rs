@@ -278,7 +278,7 @@ impl Learner for Copo {
             let mut vl = Tensor::from(0f32);
             for (critic, (ret, old)) in critics.iter().zip(&targets) {
                 let v = critic.forward(&xi).squeeze_dim(-1);
-                vl = vl + value_loss(&v, &sel(old), &sel(ret), cfg.value_clip);
+                vl += value_loss(&v, &sel(old), &sel(ret), cfg.value_clip);
             }
             Ok(MinibatchLoss::compose(
                 &cfg,

@@ -97,6 +97,27 @@ pub fn clip_action(a: [f32; 2]) -> [f32; 2] {
     [a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0)]
 }
 
+/// Decisions for a batch of actor inputs `[N, D]`: samples (with log-probs) in
+/// [`ActMode::Sample`], the mean (with its log-prob) in [`ActMode::Deterministic`].
+pub fn decide(
+    actor: &GaussianPolicy,
+    inputs: &Tensor,
+    mode: super::ActMode,
+    rng: &mut impl Rng,
+) -> Vec<([f32; 2], f32)> {
+    let mean = tch::no_grad(|| actor.mean(inputs));
+    let (actions, logp) = match mode {
+        super::ActMode::Sample => actor.sample(&mean, rng),
+        super::ActMode::Deterministic => {
+            let mu = super::buffer::to_vec(&mean);
+            let actions: Vec<[f32; 2]> = mu.chunks(2).map(|m| [m[0], m[1]]).collect();
+            let logp = tch::no_grad(|| actor.log_prob(&mean, &mean));
+            (actions, super::buffer::to_vec(&logp))
+        }
+    };
+    actions.into_iter().zip(logp).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,25 +154,4 @@ mod tests {
         let mut rng2 = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         assert_eq!(pi.sample(&mean, &mut rng2).0, a);
     }
-}
-
-/// Decisions for a batch of actor inputs `[N, D]`: samples (with log-probs) in
-/// [`ActMode::Sample`], the mean (with its log-prob) in [`ActMode::Deterministic`].
-pub fn decide(
-    actor: &GaussianPolicy,
-    inputs: &Tensor,
-    mode: super::ActMode,
-    rng: &mut impl Rng,
-) -> Vec<([f32; 2], f32)> {
-    let mean = tch::no_grad(|| actor.mean(inputs));
-    let (actions, logp) = match mode {
-        super::ActMode::Sample => actor.sample(&mean, rng),
-        super::ActMode::Deterministic => {
-            let mu = super::buffer::to_vec(&mean);
-            let actions: Vec<[f32; 2]> = mu.chunks(2).map(|m| [m[0], m[1]]).collect();
-            let logp = tch::no_grad(|| actor.log_prob(&mean, &mean));
-            (actions, super::buffer::to_vec(&logp))
-        }
-    };
-    actions.into_iter().zip(logp).collect()
 }

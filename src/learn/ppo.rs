@@ -182,6 +182,26 @@ pub fn run_epochs(
     Ok(stats)
 }
 
+/// The actor's part of a minibatch loss: eq. (1) on (optionally normalised) advantages,
+/// and the mean entropy.
+pub fn actor_terms(
+    cfg: &PpoConfig,
+    actor: &super::policy::GaussianPolicy,
+    actor_input: &Tensor,
+    actions: &Tensor,
+    old_log_prob: &Tensor,
+    advantages: &Tensor,
+) -> (Surrogate, Tensor) {
+    let adv = if cfg.normalise_advantages {
+        normalise(advantages)
+    } else {
+        advantages.shallow_clone()
+    };
+    let new_lp = actor.log_prob(&actor.mean(actor_input), actions);
+    let s = clipped_surrogate(&new_lp, old_log_prob, &adv, cfg.clip);
+    (s, actor.entropy(1).mean(Kind::Float))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -268,24 +288,4 @@ mod tests {
     fn rows(t: &Tensor, idx: &Tensor) -> Tensor {
         t.index_select(0, idx)
     }
-}
-
-/// The actor's part of a minibatch loss: eq. (1) on (optionally normalised) advantages,
-/// and the mean entropy.
-pub fn actor_terms(
-    cfg: &PpoConfig,
-    actor: &super::policy::GaussianPolicy,
-    actor_input: &Tensor,
-    actions: &Tensor,
-    old_log_prob: &Tensor,
-    advantages: &Tensor,
-) -> (Surrogate, Tensor) {
-    let adv = if cfg.normalise_advantages {
-        normalise(advantages)
-    } else {
-        advantages.shallow_clone()
-    };
-    let new_lp = actor.log_prob(&actor.mean(actor_input), actions);
-    let s = clipped_surrogate(&new_lp, old_log_prob, &adv, cfg.clip);
-    (s, actor.entropy(1).mean(Kind::Float))
 }

@@ -262,7 +262,7 @@ impl Learner for Traco {
         // Sec. 3.1 / Table 1: issue orders to agents without a valid one, hold the rest.
         let k = self.config.traco.order_interval;
         let due: Vec<usize> = (0..agents.len())
-            .filter(|&i| self.held.get(agents[i].0).map_or(true, |h| h.age >= k))
+            .filter(|&i| !matches!(self.held.get(agents[i].0), Some(h) if h.age < k))
             .collect();
         if !due.is_empty() {
             let states: Vec<&AgentState> = due.iter().map(|&i| agents[i].1).collect();
