@@ -5,4 +5,5 @@
 
 pub mod env;
 pub mod scenario;
+pub mod learn;
 pub mod traci;
