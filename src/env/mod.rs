@@ -1,3 +1,12 @@
 //! The multi-agent traffic environment over SUMO (PettingZoo-style parallel API).
+//!
+//! The modules below are the simulator-independent core: they take plain structs (positions,
+//! angles, lane lengths, collision flags) and return observations, rewards, outcomes, metrics,
+//! spawn positions and neighbourhoods. The SUMO-facing environment feeds them from TraCI.
 
 pub mod api;
+pub mod error;
+pub mod geometry;
+pub mod lidar;
+
+pub use error::{EnvError, GeometryError};

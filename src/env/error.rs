@@ -1,0 +1,69 @@
+//! Typed errors of the environment layer.
+//!
+//! [`EnvError`] is `#[non_exhaustive]`: the SUMO-facing environment adds variants (TraCI
+//! failures, a simulator that died) without breaking callers that match on it.
+
+use std::path::PathBuf;
+
+/// A geometric input that cannot describe a real shape (SUMO's INVALID values, NaN, zero sizes).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GeometryError {
+    /// A coordinate, angle or size was NaN, infinite, or SUMO's INVALID (-1073741824).
+    #[error("{what} is not a valid number ({value}); SUMO reports -1073741824 for unknown values")]
+    NotFinite { what: &'static str, value: f64 },
+    /// A length or width must be strictly positive.
+    #[error("{what} must be positive, got {value}")]
+    NotPositive { what: &'static str, value: f64 },
+    /// A polyline needs at least two distinct points.
+    #[error("a polyline needs at least 2 distinct points, got {got}")]
+    TooFewPoints { got: usize },
+}
+
+/// Errors of the environment layer.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EnvError {
+    /// A shape built from simulator data was invalid.
+    #[error("invalid geometry: {0}")]
+    Geometry(#[from] GeometryError),
+    /// A configuration value is out of its valid range.
+    #[error("invalid configuration: {field} = {value}: {reason}")]
+    InvalidConfig {
+        field: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+    /// A sensor reading or input vector has the wrong length for the observation layout.
+    #[error("{what} has {got} values, the layout expects {expected}")]
+    SizeMismatch {
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// Reset asked for more agents than there are spawn slots.
+    #[error("{requested} agents requested but the spawn roads only have {available} slots; lower num_agents or lengthen the spawn roads")]
+    NotEnoughSpawnSlots { requested: usize, available: usize },
+    /// An agent id the population manager does not know.
+    #[error("unknown agent {0}")]
+    UnknownAgent(String),
+    /// Writing metrics failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Serialising metrics failed.
+    #[error("cannot serialise metrics: {0}")]
+    Serialise(String),
+}
+
+impl EnvError {
+    pub(crate) fn config(field: &'static str, value: impl ToString, reason: &'static str) -> Self {
+        EnvError::InvalidConfig {
+            field,
+            value: value.to_string(),
+            reason,
+        }
+    }
+}
