@@ -9,7 +9,8 @@
 //! Nothing here panics on NaN or SUMO's INVALID value (-1073741824): constructors return a
 //! [`GeometryError`] and queries on valid shapes are total.
 
-use nalgebra::{Isometry2, Point2, Rotation2, Vector2};
+use nalgebra::{Isometry2, Rotation2};
+pub use nalgebra::{Point2, Vector2};
 
 pub use crate::env::error::GeometryError;
 

@@ -8,5 +8,8 @@ pub mod api;
 pub mod error;
 pub mod geometry;
 pub mod lidar;
+pub mod observation;
+pub mod outcome;
+pub mod reward;
 
 pub use error::{EnvError, GeometryError};

@@ -1,0 +1,204 @@
+//! The per-agent, per-step reward (the reference's, see SCENARIOS.md):
+//!
+//! - driving: `1.0 x progress (m along the route since the last step) + 0.1 x speed / 22.2`;
+//! - a terminal outcome *replaces* it: success +10, crash -10, out of road -10 (a toll
+//!   violation is out of road);
+//! - tollgate: the speed term is 0, and inside the toll block above the toll speed limit the
+//!   reward is `-0.5 x speed / max speed` instead of the driving term.
+//!
+//! Truncations (horizon, simulator lost) keep the driving reward: they are not terminal.
+
+use serde::{Deserialize, Serialize};
+
+use crate::env::api::Outcome;
+use crate::env::observation::ScenarioKind;
+
+/// The tollgate's speed rule.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TollRewardConfig {
+    /// Speed limit inside the toll block, m/s. MetaDrive's toll lanes use 3 m/s.
+    pub speed_limit: f64,
+    /// Speed that the penalty is scaled by, m/s (the vehicle's top speed).
+    pub max_speed: f64,
+    /// Penalty weight (0.5).
+    pub overspeed_penalty: f64,
+}
+
+impl Default for TollRewardConfig {
+    fn default() -> Self {
+        TollRewardConfig {
+            speed_limit: 3.0,
+            max_speed: 22.2,
+            overspeed_penalty: 0.5,
+        }
+    }
+}
+
+/// Weights and terminal values of the reward.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RewardConfig {
+    /// Reward per metre of progress (1.0).
+    pub driving_weight: f64,
+    /// Weight of the speed term (0.1; 0 in the tollgate).
+    pub speed_weight: f64,
+    /// Speed that the speed term is scaled by, m/s (22.2).
+    pub speed_scale: f64,
+    /// Reward on success (+10).
+    pub success_reward: f64,
+    /// Penalty on a crash, subtracted (10).
+    pub crash_penalty: f64,
+    /// Penalty on leaving the road or violating the toll rule, subtracted (10).
+    pub out_of_road_penalty: f64,
+    /// The tollgate's speed rule, if any.
+    pub toll: Option<TollRewardConfig>,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        RewardConfig {
+            driving_weight: 1.0,
+            speed_weight: 0.1,
+            speed_scale: 22.2,
+            success_reward: 10.0,
+            crash_penalty: 10.0,
+            out_of_road_penalty: 10.0,
+            toll: None,
+        }
+    }
+}
+
+impl RewardConfig {
+    /// The reference reward of a scenario.
+    pub fn for_scenario(kind: ScenarioKind) -> Self {
+        match kind {
+            ScenarioKind::Tollgate => RewardConfig {
+                speed_weight: 0.0,
+                toll: Some(TollRewardConfig::default()),
+                ..RewardConfig::default()
+            },
+            _ => RewardConfig::default(),
+        }
+    }
+}
+
+/// What the reward of one step is computed from.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RewardInputs {
+    /// Metres along the route since the last step (negative when going backwards).
+    pub progress: f64,
+    /// Speed now, m/s.
+    pub speed: f64,
+    /// The agent is inside the toll block.
+    pub in_toll_block: bool,
+}
+
+/// Non-finite inputs (SUMO's INVALID, NaN) count as 0 so that the reward stays finite.
+fn finite_or_zero(x: f64) -> f64 {
+    if x.is_finite() && x.abs() < 1.0e9 {
+        x
+    } else {
+        0.0
+    }
+}
+
+/// The reward of one agent for one step, given the outcome decided in that step (if any).
+pub fn step_reward(config: &RewardConfig, inputs: &RewardInputs, outcome: Option<Outcome>) -> f32 {
+    match outcome {
+        Some(Outcome::Success) => return config.success_reward as f32,
+        Some(Outcome::Crash) => return -config.crash_penalty as f32,
+        Some(Outcome::OutOfRoad | Outcome::TollViolation) => {
+            return -config.out_of_road_penalty as f32
+        }
+        Some(Outcome::Horizon | Outcome::SimulatorLost) | None => {}
+    }
+    let progress = finite_or_zero(inputs.progress);
+    let speed = finite_or_zero(inputs.speed);
+    let driving = config.driving_weight * progress;
+    let r = match config.toll {
+        Some(toll) if inputs.in_toll_block => {
+            if speed > toll.speed_limit {
+                -toll.overspeed_penalty * speed / toll.max_speed
+            } else {
+                driving
+            }
+        }
+        _ => driving + config.speed_weight * speed / config.speed_scale,
+    };
+    r as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs(progress: f64, speed: f64, in_toll_block: bool) -> RewardInputs {
+        RewardInputs {
+            progress,
+            speed,
+            in_toll_block,
+        }
+    }
+
+    fn close(a: f32, b: f64) -> bool {
+        (a as f64 - b).abs() < 1e-6
+    }
+
+    #[test]
+    fn driving_reward_is_progress_plus_speed_term() {
+        let c = RewardConfig::default();
+        // 1.11 m in 0.1 s at 11.1 m/s: 1.11 + 0.1 x 0.5.
+        assert!(close(
+            step_reward(&c, &inputs(1.11, 11.1, false), None),
+            1.16
+        ));
+        assert!(close(step_reward(&c, &inputs(0.0, 0.0, false), None), 0.0));
+        assert!(close(
+            step_reward(&c, &inputs(-0.5, 0.0, false), None),
+            -0.5
+        ));
+        // Truncation keeps the driving reward.
+        assert!(close(
+            step_reward(&c, &inputs(1.11, 11.1, false), Some(Outcome::Horizon)),
+            1.16
+        ));
+    }
+
+    #[test]
+    fn terminal_outcomes_replace_the_step_reward() {
+        let c = RewardConfig::default();
+        let i = inputs(2.0, 22.2, false);
+        assert_eq!(step_reward(&c, &i, Some(Outcome::Success)), 10.0);
+        assert_eq!(step_reward(&c, &i, Some(Outcome::Crash)), -10.0);
+        assert_eq!(step_reward(&c, &i, Some(Outcome::OutOfRoad)), -10.0);
+        assert_eq!(step_reward(&c, &i, Some(Outcome::TollViolation)), -10.0);
+    }
+
+    #[test]
+    fn tollgate_speed_rule() {
+        let c = RewardConfig::for_scenario(ScenarioKind::Tollgate);
+        // Outside the block: progress only, no speed term.
+        assert!(close(step_reward(&c, &inputs(1.0, 10.0, false), None), 1.0));
+        // Inside and too fast: -0.5 x 11.1 / 22.2 replaces the progress.
+        assert!(close(
+            step_reward(&c, &inputs(1.11, 11.1, true), None),
+            -0.25
+        ));
+        // Inside at or below the limit: progress only.
+        assert!(close(step_reward(&c, &inputs(0.3, 3.0, true), None), 0.3));
+        // Other scenarios ignore the toll flag.
+        let d = RewardConfig::default();
+        assert!(close(
+            step_reward(&d, &inputs(1.11, 11.1, true), None),
+            1.16
+        ));
+    }
+
+    #[test]
+    fn invalid_inputs_give_a_finite_reward() {
+        let c = RewardConfig::default();
+        for bad in [f64::NAN, f64::INFINITY, -1073741824.0] {
+            let r = step_reward(&c, &inputs(bad, bad, false), None);
+            assert!(r.is_finite() && r == 0.0);
+        }
+    }
+}
