@@ -8,8 +8,11 @@ pub mod api;
 pub mod error;
 pub mod geometry;
 pub mod lidar;
+pub mod metrics;
+pub mod neighbourhood;
 pub mod observation;
 pub mod outcome;
+pub mod population;
 pub mod reward;
 
 pub use error::{EnvError, GeometryError};
