@@ -5,6 +5,7 @@
 //! spawn positions and neighbourhoods. The SUMO-facing environment feeds them from TraCI.
 
 pub mod api;
+pub mod conformance;
 pub mod error;
 pub mod geometry;
 pub mod lidar;
