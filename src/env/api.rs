@@ -75,6 +75,9 @@ pub struct StepResult {
     pub infos: BTreeMap<AgentId, AgentInfo>,
 }
 
+/// What `reset` returns: the first observations and infos, keyed by agent.
+pub type ResetOutput = (BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>);
+
 /// The parallel multi-agent environment interface that learners drive.
 pub trait ParallelEnv {
     type Error: std::error::Error + Send + Sync + 'static;
@@ -83,10 +86,7 @@ pub trait ParallelEnv {
     fn observation_size(&self) -> usize;
 
     /// Starts a new episode and returns the first observations (and infos with neighbours).
-    fn reset(
-        &mut self,
-        seed: u64,
-    ) -> Result<(BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>), Self::Error>;
+    fn reset(&mut self, seed: u64) -> Result<ResetOutput, Self::Error>;
 
     /// Applies one action per live agent and advances the simulation by one step.
     fn step(&mut self, actions: &BTreeMap<AgentId, Action>) -> Result<StepResult, Self::Error>;

@@ -21,7 +21,7 @@ use std::fmt;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::env::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, StepResult};
+use crate::env::api::{Action, AgentId, Observation, ParallelEnv, ResetOutput, StepResult};
 
 /// How long and with which seeds to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -128,7 +128,7 @@ pub enum ConformanceError<E: std::error::Error + 'static> {
 
 /// One run's record, compared between the two runs.
 struct Trace {
-    reset: (BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>),
+    reset: ResetOutput,
     steps: Vec<StepResult>,
 }
 
@@ -437,7 +437,7 @@ fn compare<E: std::error::Error>(a: &Trace, b: &Trace) -> Result<(), Conformance
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::env::api::{Neighbour, Outcome};
+    use crate::env::api::{AgentInfo, Neighbour, Outcome};
 
     /// Ways the tiny env can break the contract.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -529,11 +529,7 @@ mod tests {
             4
         }
 
-        fn reset(
-            &mut self,
-            seed: u64,
-        ) -> Result<(BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>), TinyError>
-        {
+        fn reset(&mut self, seed: u64) -> Result<ResetOutput, TinyError> {
             self.rng = ChaCha8Rng::seed_from_u64(seed);
             self.agents.clear();
             self.next_id = 0;

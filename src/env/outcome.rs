@@ -133,6 +133,12 @@ impl RoadBounds<'_> {
         self.left.signed_distance(p) <= 0.0 && self.right.signed_distance(p) >= 0.0
     }
 
+    /// Lateral distances from `p` to the left and the right boundary (positive while inside):
+    /// the `left_edge_distance` and `right_edge_distance` of the observation's ego state.
+    pub fn edge_distances(&self, p: &nalgebra::Point2<f64>) -> (f64, f64) {
+        (-self.left.signed_distance(p), self.right.signed_distance(p))
+    }
+
     /// True when any corner of the body lies beyond either boundary: the body has crossed
     /// (or touches across) a road edge.
     pub fn body_crosses(&self, body: &OrientedRect) -> bool {

@@ -511,13 +511,13 @@ mod tests {
         assert_eq!(plan.first_slots().count(), 4);
         let s = &plan.slots()[1];
         assert_eq!((s.slot_in_lane, s.start, s.end), (1, 18.0, 26.0));
-        // Exactly 18 m -> one slot; 17.9 m -> none; two roads add up.
+        // Exactly 18 m -> one slot; 17.9 m -> none; 70 m -> 7 per lane.
         let plan = SpawnPlan::new(
             vec![road("a", 18.0, 1), road("b", 17.9, 2), road("c", 70.0, 3)],
             SpawnConfig::default(),
         )
         .unwrap();
-        assert_eq!(plan.slots().len(), 1 + 0 + 3 * 7);
+        assert_eq!(plan.slots().len(), 1 + 3 * 7);
         assert!(plan.slots().iter().enumerate().all(|(i, s)| s.id == i));
     }
 
