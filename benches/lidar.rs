@@ -93,6 +93,13 @@ fn report(name: &str, rays: usize, steps: usize, t: Duration) -> f64 {
 }
 
 fn main() {
+    // `cargo bench` passes --bench; `cargo test --all-targets` does not, and then a short
+    // smoke run checks that the benchmark still works without spending CI time on timings.
+    let timed = std::env::args().any(|a| a == "--bench");
+    let (fast_steps, slow_steps) = if timed { (2000, 200) } else { (2, 2) };
+    if !timed {
+        println!("smoke run; `cargo bench --bench lidar` for timings");
+    }
     let s = scene();
     for (label, config) in [
         ("72 rays, 40 m", LidarConfig::default()),
@@ -103,14 +110,14 @@ fn main() {
         let fast = report(
             &format!("culled   {label}"),
             config.num_rays,
-            2000,
-            run(&lidar, &s, 2000, false),
+            fast_steps,
+            run(&lidar, &s, fast_steps, false),
         );
         let slow = report(
             &format!("exhaust. {label}"),
             config.num_rays,
-            200,
-            run(&lidar, &s, 200, true),
+            slow_steps,
+            run(&lidar, &s, slow_steps, true),
         );
         println!("  culled / exhaustive speed ratio: {:.1}x", fast / slow);
     }
