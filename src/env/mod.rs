@@ -1,4 +1,20 @@
 //! The multi-agent traffic environment over SUMO (PettingZoo-style parallel API).
+//!
+//! The modules below are the simulator-independent core: they take plain structs (positions,
+//! angles, lane lengths, collision flags) and return observations, rewards, outcomes, metrics,
+//! spawn positions and neighbourhoods. The SUMO-facing environment feeds them from TraCI.
 
 pub mod api;
+pub mod conformance;
+pub mod error;
+pub mod geometry;
+pub mod lidar;
+pub mod metrics;
+pub mod neighbourhood;
+pub mod observation;
+pub mod outcome;
+pub mod population;
+pub mod reward;
 pub mod synthetic;
+
+pub use error::{EnvError, GeometryError};
