@@ -1,0 +1,240 @@
+//! Starting SUMO as a child process with a TraCI server on a free loopback port.
+//!
+//! The child is killed (and reaped) when its [`SumoProcess`] is dropped, so a panicking or
+//! finished caller never leaves SUMO running. SUMO's stderr is kept (the last lines) because
+//! its error messages explain most failures: a bad net file, a bad option, a crash.
+
+use super::error::TraciError;
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader};
+use std::net::{Ipv4Addr, SocketAddr, TcpListener};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
+
+/// Environment variable naming the SUMO binary (overridden by [`LaunchOptions::binary`]).
+pub const SUMO_BINARY_ENV: &str = "SUMO_BINARY";
+/// Lines of SUMO's stderr kept for error messages.
+const STDERR_LINES: usize = 40;
+
+/// How to start SUMO.
+#[derive(Debug, Clone)]
+pub struct LaunchOptions {
+    /// The binary; `None` means `$SUMO_BINARY`, else `sumo` (or `sumo-gui` if [`gui`](Self::gui)).
+    pub binary: Option<PathBuf>,
+    /// Start `sumo-gui` (with `--start --quit-on-end`) instead of `sumo`.
+    pub gui: bool,
+    /// SUMO's arguments, e.g. `["-n", "net.xml", "-r", "routes.xml", "--step-length", "0.1"]`.
+    /// `--remote-port` is added by the launcher.
+    pub args: Vec<String>,
+    /// Connection attempts while SUMO loads its inputs.
+    pub connect_attempts: u32,
+    /// Pause between connection attempts.
+    pub connect_interval: Duration,
+    /// Bound on one request/reply round trip once connected.
+    pub read_timeout: Duration,
+}
+
+impl Default for LaunchOptions {
+    fn default() -> Self {
+        LaunchOptions {
+            binary: None,
+            gui: false,
+            args: Vec::new(),
+            connect_attempts: 400,
+            connect_interval: Duration::from_millis(25),
+            read_timeout: super::connection::DEFAULT_READ_TIMEOUT,
+        }
+    }
+}
+
+impl LaunchOptions {
+    /// Options running `sumo` with `args`.
+    pub fn new<S: Into<String>>(args: impl IntoIterator<Item = S>) -> Self {
+        LaunchOptions {
+            args: args.into_iter().map(Into::into).collect(),
+            ..Self::default()
+        }
+    }
+
+    /// The binary that will be started: the setting, `$SUMO_BINARY`, or `sumo`/`sumo-gui`.
+    pub fn resolved_binary(&self) -> PathBuf {
+        if let Some(b) = &self.binary {
+            return b.clone();
+        }
+        match std::env::var_os(SUMO_BINARY_ENV) {
+            Some(b) if !b.is_empty() => PathBuf::from(b),
+            _ => PathBuf::from(if self.gui { "sumo-gui" } else { "sumo" }),
+        }
+    }
+}
+
+/// Finds `binary` as a path or on `PATH`.
+pub fn find_binary(binary: &Path) -> Result<PathBuf, TraciError> {
+    let not_found = |detail: String| TraciError::SumoNotFound {
+        binary: binary.display().to_string(),
+        detail,
+    };
+    if binary.components().count() > 1 {
+        return if binary.is_file() {
+            Ok(binary.to_path_buf())
+        } else {
+            Err(not_found("no such file".into()))
+        };
+    }
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    std::env::split_paths(&path)
+        .map(|dir| dir.join(binary))
+        .find(|p| p.is_file())
+        .ok_or_else(|| not_found("not on PATH".into()))
+}
+
+/// A free TCP port on 127.0.0.1 (bound and released; SUMO binds it right after).
+pub fn free_loopback_port() -> std::io::Result<u16> {
+    let listener = TcpListener::bind((Ipv4Addr::LOCALHOST, 0))?;
+    Ok(listener.local_addr()?.port())
+}
+
+#[derive(Debug, Default)]
+struct TailState {
+    lines: VecDeque<String>,
+    eof: bool,
+}
+
+/// The last lines of a child's stderr, filled by a reader thread.
+#[derive(Debug, Default)]
+struct StderrTail {
+    state: Mutex<TailState>,
+    eof: Condvar,
+}
+
+impl StderrTail {
+    fn text(&self, wait_for_eof: Duration) -> String {
+        let guard = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        // A dying SUMO writes its last words just before the socket closes: give the reader
+        // thread a moment to see them.
+        let (guard, _) = self
+            .eof
+            .wait_timeout_while(guard, wait_for_eof, |s| !s.eof)
+            .unwrap_or_else(|p| p.into_inner());
+        guard.lines.iter().map(|l| format!("{l}\n")).collect()
+    }
+}
+
+/// A running SUMO child with a TraCI server. Killed and reaped on drop.
+#[derive(Debug)]
+pub struct SumoProcess {
+    child: Child,
+    binary: String,
+    port: u16,
+    stderr: Arc<StderrTail>,
+}
+
+impl SumoProcess {
+    /// Starts SUMO with `--remote-port` on a free loopback port. Does not connect.
+    pub fn spawn(options: &LaunchOptions) -> Result<SumoProcess, TraciError> {
+        let binary = find_binary(&options.resolved_binary())?;
+        let binary_name = binary.display().to_string();
+        let launch_error = |message: String| TraciError::Launch {
+            binary: binary_name.clone(),
+            message,
+            stderr_tail: String::new(),
+        };
+        let port = free_loopback_port().map_err(|e| launch_error(format!("no free port: {e}")))?;
+        let mut command = Command::new(&binary);
+        command
+            .args(&options.args)
+            .arg("--remote-port")
+            .arg(port.to_string());
+        if options.gui {
+            command.args(["--start", "--quit-on-end"]);
+        }
+        command
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let mut child = command
+            .spawn()
+            .map_err(|e| launch_error(format!("spawn failed: {e}")))?;
+        let stderr = Arc::new(StderrTail::default());
+        if let Some(pipe) = child.stderr.take() {
+            let tail = Arc::clone(&stderr);
+            std::thread::Builder::new()
+                .name(format!("sumo-stderr-{port}"))
+                .spawn(move || {
+                    for line in BufReader::new(pipe).lines() {
+                        let Ok(line) = line else { break };
+                        let mut s = tail.state.lock().unwrap_or_else(|p| p.into_inner());
+                        if s.lines.len() == STDERR_LINES {
+                            s.lines.pop_front();
+                        }
+                        s.lines.push_back(line);
+                    }
+                    tail.state.lock().unwrap_or_else(|p| p.into_inner()).eof = true;
+                    tail.eof.notify_all();
+                })
+                .map_err(|e| launch_error(format!("stderr reader thread: {e}")))?;
+        }
+        Ok(SumoProcess {
+            child,
+            binary: binary_name,
+            port,
+            stderr,
+        })
+    }
+
+    /// The TraCI port SUMO listens on.
+    pub fn port(&self) -> u16 {
+        self.port
+    }
+    /// The loopback address of SUMO's TraCI server.
+    pub fn addr(&self) -> SocketAddr {
+        SocketAddr::from((Ipv4Addr::LOCALHOST, self.port))
+    }
+    /// The binary that was started.
+    pub fn binary(&self) -> &str {
+        &self.binary
+    }
+    /// The child's process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+    /// The exit status if SUMO has exited.
+    pub fn try_exit_status(&mut self) -> Option<ExitStatus> {
+        self.child.try_wait().ok().flatten()
+    }
+    /// The last lines SUMO wrote to stderr. If SUMO has exited, waits briefly for the rest.
+    pub fn stderr_tail(&mut self) -> String {
+        let wait = if self.try_exit_status().is_some() {
+            Duration::from_millis(500)
+        } else {
+            Duration::ZERO
+        };
+        self.stderr.text(wait)
+    }
+    /// Waits up to `timeout` for SUMO to exit by itself, then kills it.
+    pub fn finish(&mut self, timeout: Duration) {
+        let deadline = std::time::Instant::now() + timeout;
+        while std::time::Instant::now() < deadline {
+            if self.try_exit_status().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        self.kill();
+    }
+    /// Kills SUMO (if still running) and reaps it.
+    pub fn kill(&mut self) {
+        if self.try_exit_status().is_none() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+impl Drop for SumoProcess {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
