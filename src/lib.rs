@@ -3,5 +3,6 @@
 //! Data flows one way: SUMO -> [`traci`] -> [`env`] -> [`learn`] -> checkpoints and logs.
 //! [`scenario`] generates and describes the networks the environment runs on.
 
+pub mod bench;
 pub mod env;
 pub mod traci;

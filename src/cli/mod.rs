@@ -1,6 +1,8 @@
 //! The `traco-sumo` command line: one file per subcommand; this module only parses and
 //! dispatches.
 
+mod bench;
+
 use clap::{Parser, Subcommand};
 
 /// Multi-agent reinforcement learning on the SUMO traffic simulator.
@@ -12,9 +14,14 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Measure performance (e.g. `bench traci`).
+    Bench(bench::Bench),
+}
 
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Command::Bench(b) => bench::run(b),
+    }
 }

@@ -1,0 +1,4 @@
+//! Benchmarks behind `traco-sumo bench ...`: workloads measured against a baseline in the
+//! same run.
+
+pub mod traci;
