@@ -41,7 +41,22 @@ impl TraciClient {
                 Ok(stream) => {
                     let conn = Connection::from_stream(stream, options.read_timeout)
                         .map_err(|e| launch_error(&mut sumo, format!("socket setup: {e}")))?;
-                    return TraciClient::handshake(conn, Some(sumo)).await;
+                    // SUMO opens its port before loading the inputs, so a bad net file shows up
+                    // as a connection closed during the handshake: report it as a launch error.
+                    let binary = sumo.binary().to_owned();
+                    return TraciClient::handshake(conn, Some(sumo))
+                        .await
+                        .map_err(|e| match e {
+                            TraciError::ConnectionLost {
+                                reason,
+                                stderr_tail,
+                            } => TraciError::Launch {
+                                binary,
+                                message: format!("SUMO quit during startup ({reason})"),
+                                stderr_tail,
+                            },
+                            other => other,
+                        });
                 }
                 Err(e) => {
                     attempt += 1;
