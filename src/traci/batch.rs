@@ -352,6 +352,20 @@ impl Batch {
         }
     }
 
+    /// Decodes `reply` (a whole reply message, as SUMO would send it to this batch) without
+    /// any I/O: the codec entry point used by tests and the fuzz target. Subscription blocks
+    /// go to `store`.
+    pub fn decode_reply(
+        &mut self,
+        reply: &[u8],
+        store: &mut SubscriptionStore,
+    ) -> Result<BatchReply<'_>, TraciError> {
+        self.reply.clear();
+        self.reply.extend_from_slice(reply);
+        self.parse_reply(store)?;
+        Ok(BatchReply::new(self))
+    }
+
     /// Parses the reply (already in `self.reply`) and stores subscription blocks in `store`.
     pub(crate) fn parse_reply(&mut self, store: &mut SubscriptionStore) -> Result<(), TraciError> {
         self.outcomes.clear();
