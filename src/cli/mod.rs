@@ -1,6 +1,7 @@
 //! The `traco-sumo` command line: one file per subcommand; this module only parses and
 //! dispatches.
 
+mod bench;
 mod nets;
 
 use clap::{Parser, Subcommand};
@@ -15,6 +16,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Measure performance (e.g. `bench traci`).
+    Bench(bench::Bench),
     /// Generate, draw or describe SUMO networks (the four scenarios and any other).
     Nets(nets::NetsArgs),
 }
@@ -22,6 +25,7 @@ pub enum Command {
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Bench(b) => bench::run(b),
         Command::Nets(args) => nets::run(args),
     }
 }
