@@ -1,9 +1,11 @@
 //! traco-sumo: multi-agent reinforcement learning on SUMO.
 //!
 //! Data flows one way: SUMO -> [`traci`] -> [`env`] -> [`learn`] -> checkpoints and logs.
-//! [`scenario`] generates and describes the networks the environment runs on.
+//! [`scenario`] generates and describes the networks the environment runs on; [`fcd`]
+//! reads and summarises the FCD traces SUMO writes.
 
 pub mod env;
-pub mod scenario;
+pub mod fcd;
 pub mod learn;
+pub mod scenario;
 pub mod traci;

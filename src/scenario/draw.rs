@@ -7,9 +7,10 @@ use plotters::prelude::*;
 
 use super::error::ScenarioError;
 use super::geometry::{widen, OrientedRect, Point};
-use super::Scenario;
+use super::{Network, Scenario};
 
-const BACKGROUND: RGBColor = RGBColor(232, 238, 226);
+/// The ground colour around the roads.
+pub const BACKGROUND: RGBColor = RGBColor(232, 238, 226);
 const ASPHALT: RGBColor = RGBColor(88, 88, 92);
 const CLOSED_LANE: RGBColor = RGBColor(150, 150, 150);
 const LANE_LINE: RGBColor = RGBColor(200, 200, 200);
@@ -81,6 +82,43 @@ pub fn draw_png(scenario: &Scenario, out: &Path, width: u32) -> Result<(), Scena
     area.present().map_err(|e| fail(e.to_string()))
 }
 
+/// Draws a network's junctions, lanes (closed ones grey) and road lane borders onto any
+/// plotters area, mapping net coordinates to pixels with `px`. Shared with the FCD
+/// pictures, which draw trajectories over it.
+pub fn paint_network<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    net: &Network,
+    px: impl Fn(Point) -> (i32, i32),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let poly = |pts: &[Point]| -> Vec<(i32, i32)> { pts.iter().map(|p| px(*p)).collect() };
+    for j in net.junctions.iter().filter(|j| j.shape.len() >= 3) {
+        area.draw(&Polygon::new(poly(&j.shape), ASPHALT.filled()))?;
+    }
+    for edge in &net.edges {
+        for lane in &edge.lanes {
+            let outline = widen(&lane.shape, lane.width);
+            if outline.is_empty() {
+                continue;
+            }
+            let colour = if lane.allows_cars() {
+                ASPHALT
+            } else {
+                CLOSED_LANE
+            };
+            area.draw(&Polygon::new(poly(&outline), colour.filled()))?;
+        }
+    }
+    // Lane borders of roads only; junction internals would clutter.
+    for lane in net.normal_edges().flat_map(|e| e.lanes.iter()) {
+        let mut outline = poly(&widen(&lane.shape, lane.width));
+        if let Some(first) = outline.first().copied() {
+            outline.push(first);
+            area.draw(&PathElement::new(outline, LANE_LINE.stroke_width(1)))?;
+        }
+    }
+    Ok(())
+}
+
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 type DrawResult =
     Result<(), DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>>;
@@ -96,31 +134,7 @@ fn paint(area: &Area, scenario: &Scenario, width: u32) -> DrawResult {
     };
     area.fill(&BACKGROUND)?;
     let net = &scenario.network;
-    for j in net.junctions.iter().filter(|j| j.shape.len() >= 3) {
-        area.draw(&Polygon::new(view.poly(&j.shape), ASPHALT.filled()))?;
-    }
-    for edge in &net.edges {
-        for lane in &edge.lanes {
-            let outline = widen(&lane.shape, lane.width);
-            if outline.is_empty() {
-                continue;
-            }
-            let colour = if lane.allows_cars() {
-                ASPHALT
-            } else {
-                CLOSED_LANE
-            };
-            area.draw(&Polygon::new(view.poly(&outline), colour.filled()))?;
-        }
-    }
-    // Lane borders of roads only; junction internals would clutter.
-    for lane in net.normal_edges().flat_map(|e| e.lanes.iter()) {
-        let mut outline = view.poly(&widen(&lane.shape, lane.width));
-        if let Some(first) = outline.first().copied() {
-            outline.push(first);
-            area.draw(&PathElement::new(outline, LANE_LINE.stroke_width(1)))?;
-        }
-    }
+    paint_network(area, net, |p| view.px(p))?;
     let rect = |r: &OrientedRect| {
         let c = r.corners();
         view.poly(&[c[0], c[1], c[2], c[3]])
