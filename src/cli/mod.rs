@@ -1,6 +1,7 @@
 //! The `traco-sumo` command line: one file per subcommand; this module only parses and
 //! dispatches.
 
+mod fcd_summary;
 mod nets;
 
 use clap::{Parser, Subcommand};
@@ -17,11 +18,14 @@ pub struct Cli {
 pub enum Command {
     /// Generate, draw or describe SUMO networks (the four scenarios and any other).
     Nets(nets::NetsArgs),
+    /// Summarise an FCD trace: per-vehicle table, CSV, JSON, trajectory and time-space pictures.
+    FcdSummary(fcd_summary::FcdSummaryArgs),
 }
 
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Nets(args) => nets::run(args),
+        Command::FcdSummary(args) => fcd_summary::run(args),
     }
 }
