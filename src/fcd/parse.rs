@@ -455,6 +455,12 @@ impl<R: BufRead> FcdReader<R> {
                 path: self.path.clone(),
                 source: std::io::Error::new(io.kind(), io.to_string()),
             },
+            // Attributes are parsed after the event, which ends at the reader's position.
+            XmlError::InvalidAttr(_) => FcdError::Xml {
+                path: self.path.clone(),
+                at: self.here(self.reader.buffer_position()),
+                message: e.to_string(),
+            },
             _ => FcdError::Xml {
                 path: self.path.clone(),
                 at: self.here(byte),
