@@ -59,9 +59,9 @@ pub enum FcdError {
     Attribute {
         path: PathBuf,
         at: Location,
-        element: String,
+        element: &'static str,
         id: Option<String>,
-        attribute: String,
+        attribute: &'static str,
         problem: String,
     },
     /// Rendering a picture failed.

@@ -473,16 +473,18 @@ impl<R: BufRead> FcdReader<R> {
         &self,
         el: &BytesStart,
         id: Option<&str>,
-        attribute: &str,
+        attribute: &'static str,
         problem: String,
     ) -> FcdError {
         let byte = self.reader.buffer_position();
         FcdError::Attribute {
             path: self.path.clone(),
             at: self.here(byte),
-            element: String::from_utf8_lossy(el.name().as_ref()).into_owned(),
+            element: ObjectKind::from_tag(el.name().as_ref())
+                .map(ObjectKind::tag)
+                .unwrap_or("timestep"),
             id: id.map(str::to_owned),
-            attribute: attribute.to_owned(),
+            attribute,
             problem,
         }
     }
@@ -583,7 +585,7 @@ impl<R: BufRead> FcdReader<R> {
     fn text(
         &self,
         el: &BytesStart,
-        key: &str,
+        key: &'static str,
         attr: &quick_xml::events::attributes::Attribute,
     ) -> Result<String, FcdError> {
         attr.unescape_value()
@@ -595,7 +597,7 @@ impl<R: BufRead> FcdReader<R> {
         &self,
         el: &BytesStart,
         id: Option<&str>,
-        key: &str,
+        key: &'static str,
         raw: &[u8],
     ) -> Result<f64, FcdError> {
         let parsed = std::str::from_utf8(raw)
@@ -763,11 +765,11 @@ mod tests {
         assert!(matches!(read_all("").1, Some(FcdError::Empty { .. })));
         assert!(matches!(
             read_all("<fcd-export><timestep time=\"1\"><vehicle x=\"1\"/></timestep></fcd-export>").1,
-            Some(FcdError::Attribute { ref attribute, .. }) if attribute == "id"
+            Some(FcdError::Attribute { attribute, .. }) if attribute == "id"
         ));
         assert!(matches!(
             read_all("<fcd-export><timestep/></fcd-export>").1,
-            Some(FcdError::Attribute { ref attribute, .. }) if attribute == "time"
+            Some(FcdError::Attribute { attribute, .. }) if attribute == "time"
         ));
         let (steps, err) = read_all("<fcd-export/>");
         assert!(steps.is_empty() && err.is_none());

@@ -42,12 +42,15 @@ impl Default for TrailOptions {
     }
 }
 
+/// (time, x, y).
+type TrailPoint = (f64, f64, f64);
+
 /// Keeps the recent points of every vehicle for the trajectory picture.
 #[derive(Debug, Clone)]
 pub struct TrajectoryRecorder {
     options: TrailOptions,
     /// (time, x, y), oldest first, at most `max_points + 1`.
-    trails: BTreeMap<String, VecDeque<(f64, f64, f64)>>,
+    trails: BTreeMap<String, VecDeque<TrailPoint>>,
     last_prune: f64,
 }
 
@@ -114,7 +117,7 @@ impl TrajectoryRecorder {
     }
 
     /// The trails to draw: points within the tail before each one's end.
-    fn visible(&self) -> Vec<(f64, Vec<(f64, f64, f64)>)> {
+    fn visible(&self) -> Vec<(f64, Vec<TrailPoint>)> {
         let tail = self.options.tail;
         self.trails
             .values()
@@ -282,7 +285,7 @@ impl TimeSpaceRecorder {
                 continue;
             };
             self.seen += 1;
-            if self.seen % self.stride != 0 {
+            if !self.seen.is_multiple_of(self.stride) {
                 continue;
             }
             self.points
