@@ -103,11 +103,11 @@ pub fn run(args: FcdSummaryArgs) -> anyhow::Result<()> {
     if to_stdout {
         let stdout = std::io::stdout();
         let mut out = stdout.lock();
-        summary
-            .write_csv(&mut out)
-            .and_then(|_| out.flush())
-            .context("writing the CSV to stdout")?;
-        return Ok(());
+        return match summary.write_csv(&mut out).and_then(|_| out.flush()) {
+            // `fcd-summary ... --out - | head` is fine.
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+            other => other.context("writing the CSV to stdout"),
+        };
     }
 
     std::fs::create_dir_all(&args.out)
