@@ -2,6 +2,7 @@
 //! dispatches.
 
 mod bench;
+mod fcd_summary;
 mod nets;
 
 use clap::{Parser, Subcommand};
@@ -20,6 +21,8 @@ pub enum Command {
     Bench(bench::Bench),
     /// Generate, draw or describe SUMO networks (the four scenarios and any other).
     Nets(nets::NetsArgs),
+    /// Summarise an FCD trace: per-vehicle table, CSV, JSON, trajectory and time-space pictures.
+    FcdSummary(fcd_summary::FcdSummaryArgs),
 }
 
 /// Runs the parsed command.
@@ -27,5 +30,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Bench(b) => bench::run(b),
         Command::Nets(args) => nets::run(args),
+        Command::FcdSummary(args) => fcd_summary::run(args),
     }
 }
