@@ -4,6 +4,6 @@
 //! [`scenario`] generates and describes the networks the environment runs on.
 
 pub mod env;
-pub mod scenario;
 pub mod learn;
+pub mod scenario;
 pub mod traci;

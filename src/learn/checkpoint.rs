@@ -66,11 +66,25 @@ pub struct CheckpointMeta {
     pub obs_size: usize,
     /// Training iterations done.
     pub iteration: u64,
+    /// Counters summed over the envs.
     pub counters: CollectorCounters,
+    /// Counters of each env stepped side by side (empty in single-env checkpoints written
+    /// before multi-env training existed: then `counters` is env 0's).
+    #[serde(default)]
+    pub env_counters: Vec<CollectorCounters>,
     pub rng: RngState,
 }
 
 impl CheckpointMeta {
+    /// The counters of each env.
+    pub fn per_env_counters(&self) -> Vec<CollectorCounters> {
+        if self.env_counters.is_empty() {
+            vec![self.counters]
+        } else {
+            self.env_counters.clone()
+        }
+    }
+
     pub fn config(&self) -> Result<LearnConfig, LearnError> {
         LearnConfig::from_toml_str(&self.config_toml)?.resolve()
     }

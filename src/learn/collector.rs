@@ -136,7 +136,11 @@ impl RolloutCollector {
             )));
         }
         self.counters.episodes_started += 1;
-        learner.episode_reset();
+        // Forget only this env's agents (an abandoned episode's): with several envs side by
+        // side one learner serves them all, so `episode_reset` would wipe the others' memory.
+        for id in self.live.keys() {
+            learner.agent_finished(id);
+        }
         self.last_actions.clear();
         self.open.clear();
         let alive: BTreeSet<AgentId> = obs.keys().cloned().collect();

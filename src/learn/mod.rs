@@ -21,20 +21,26 @@
 //! | [`checkpoint`] | atomic save / load |
 //! | [`trainer`] | training loop and deterministic evaluation |
 //! | [`metrics`] | episode metrics and the `progress.csv` row |
+//! | [`run`] | run configs, run folders, `progress.csv`, the training session |
+//! | [`plot`] | learning and generalisation curves (PNG) |
+//! | [`eval`] | evaluation reports, the uniform random baseline |
 
 pub mod buffer;
 pub mod checkpoint;
 pub mod collector;
 pub mod config;
 pub mod copo;
+pub mod eval;
 pub mod gae;
 pub mod ippo;
 pub mod metrics;
 pub mod mfpo;
 pub mod nets;
 pub mod optim;
+pub mod plot;
 pub mod policy;
 pub mod ppo;
+pub mod run;
 pub mod traco;
 pub mod trainer;
 

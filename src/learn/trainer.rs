@@ -5,73 +5,258 @@
 //! [`Trainer::train`] with a progress callback (for a bar with steps/s), appends each
 //! [`ProgressRow`] to `progress.csv` and calls [`Trainer::save_checkpoint`].
 
+use std::collections::BTreeMap;
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::buffer::Rollout;
 use super::checkpoint::{self, CheckpointMeta, RngState, FORMAT_VERSION};
-use super::collector::RolloutCollector;
+use super::collector::{CollectorCounters, RolloutCollector};
 use super::metrics::{EpisodeMetrics, MetricsSummary, ProgressRow};
 use super::{build_learner, ActMode, LearnConfig, LearnError, Learner};
-use crate::env::api::ParallelEnv;
+use crate::env::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, StepResult};
 
-/// A training run in progress.
-pub struct Trainer<E: ParallelEnv> {
-    pub env: E,
-    pub learner: Box<dyn Learner>,
-    config: LearnConfig,
-    obs_size: usize,
-    collector: RolloutCollector,
-    rng: ChaCha8Rng,
-    iteration: u64,
+/// Episode seeds of env `k` (of K side by side) start at `seed + k * 2^32`, so the K
+/// streams never overlap in practice and env 0 keeps the single-env seeds.
+const ENV_SEED_STRIDE: u64 = 1 << 32;
+
+/// Where the trainer's wall-clock time went (for `bench train` and the progress line).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrainTimings {
+    /// Collecting rollouts: environment steps plus the policy's forward passes.
+    pub sampling: Duration,
+    /// Learner updates (advantages and PPO epochs).
+    pub updating: Duration,
+    /// Iterations timed.
+    pub iterations: u64,
+    /// Environment steps (summed over the envs) and agent-steps in the timed iterations.
+    pub env_steps: u64,
+    pub agent_steps: u64,
 }
 
-impl<E: ParallelEnv> Trainer<E> {
-    /// A fresh run (the config is resolved here).
-    pub fn new(env: E, config: LearnConfig) -> Result<Self, LearnError> {
-        let config = config.resolve()?;
-        let obs_size = env.observation_size();
-        let learner = build_learner(&config, obs_size)?;
-        Ok(Self {
-            collector: RolloutCollector::new(config.seed, config.neighbourhood.radius),
-            rng: ChaCha8Rng::seed_from_u64(config.seed),
-            env,
-            learner,
-            config,
-            obs_size,
-            iteration: 0,
+impl TrainTimings {
+    /// Total timed seconds.
+    pub fn total_seconds(&self) -> f64 {
+        (self.sampling + self.updating).as_secs_f64()
+    }
+
+    /// Share of the time spent collecting (0 with nothing timed).
+    pub fn sampling_share(&self) -> f64 {
+        let t = self.total_seconds();
+        if t > 0.0 {
+            self.sampling.as_secs_f64() / t
+        } else {
+            0.0
+        }
+    }
+
+    /// Agent-steps per second, learning included.
+    pub fn agent_steps_per_second(&self) -> f64 {
+        self.agent_steps as f64 / self.total_seconds().max(1e-9)
+    }
+
+    /// Environment steps per second, learning included.
+    pub fn env_steps_per_second(&self) -> f64 {
+        self.env_steps as f64 / self.total_seconds().max(1e-9)
+    }
+}
+
+/// An env whose agent ids get a prefix (`e<k>/`), so that K envs driven by one learner
+/// never share an id (the learners keep per-agent memory keyed by id). With one env the
+/// prefix is empty and ids are the env's own.
+struct Tagged<E> {
+    env: E,
+    prefix: String,
+}
+
+impl<E> Tagged<E> {
+    fn tag(&self, id: &AgentId) -> AgentId {
+        if self.prefix.is_empty() {
+            id.clone()
+        } else {
+            AgentId(format!("{}{}", self.prefix, id.0))
+        }
+    }
+
+    fn untag(&self, id: &AgentId) -> AgentId {
+        AgentId(
+            id.0.strip_prefix(self.prefix.as_str())
+                .unwrap_or(&id.0)
+                .to_string(),
+        )
+    }
+
+    fn tag_map<V>(&self, m: BTreeMap<AgentId, V>) -> BTreeMap<AgentId, V> {
+        if self.prefix.is_empty() {
+            return m;
+        }
+        m.into_iter().map(|(k, v)| (self.tag(&k), v)).collect()
+    }
+
+    fn tag_infos(&self, m: BTreeMap<AgentId, AgentInfo>) -> BTreeMap<AgentId, AgentInfo> {
+        if self.prefix.is_empty() {
+            return m;
+        }
+        m.into_iter()
+            .map(|(k, mut info)| {
+                for n in &mut info.neighbours {
+                    n.id = self.tag(&n.id);
+                }
+                (self.tag(&k), info)
+            })
+            .collect()
+    }
+}
+
+impl<E: ParallelEnv> ParallelEnv for Tagged<E> {
+    type Error = E::Error;
+
+    fn observation_size(&self) -> usize {
+        self.env.observation_size()
+    }
+
+    fn reset(
+        &mut self,
+        seed: u64,
+    ) -> Result<(BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>), Self::Error> {
+        let (obs, infos) = self.env.reset(seed)?;
+        Ok((self.tag_map(obs), self.tag_infos(infos)))
+    }
+
+    fn step(&mut self, actions: &BTreeMap<AgentId, Action>) -> Result<StepResult, Self::Error> {
+        let r = if self.prefix.is_empty() {
+            self.env.step(actions)?
+        } else {
+            let actions = actions.iter().map(|(k, a)| (self.untag(k), *a)).collect();
+            self.env.step(&actions)?
+        };
+        Ok(StepResult {
+            observations: self.tag_map(r.observations),
+            rewards: self.tag_map(r.rewards),
+            terminations: self.tag_map(r.terminations),
+            truncations: self.tag_map(r.truncations),
+            infos: self.tag_infos(r.infos),
         })
     }
 
-    /// Resumes a run from a checkpoint: same config, weights, Adam moments, counters and
-    /// RNG stream. The environment starts a new episode (its seed continues the sequence).
+    fn agents(&self) -> Vec<AgentId> {
+        self.env.agents().iter().map(|id| self.tag(id)).collect()
+    }
+}
+
+/// A training run in progress, over K >= 1 environments stepped side by side.
+///
+/// Each iteration collects `ceil(train_batch / K)` agent-steps from every env in turn
+/// (env 0 first), merges them into one rollout and runs one update. With K = 1 this is
+/// exactly the single-env trainer.
+pub struct Trainer<E: ParallelEnv> {
+    envs: Vec<Tagged<E>>,
+    pub learner: Box<dyn Learner>,
+    config: LearnConfig,
+    obs_size: usize,
+    collectors: Vec<RolloutCollector>,
+    rng: ChaCha8Rng,
+    iteration: u64,
+    timings: TrainTimings,
+}
+
+impl<E: ParallelEnv> Trainer<E> {
+    /// A fresh run on one env (the config is resolved here).
+    pub fn new(env: E, config: LearnConfig) -> Result<Self, LearnError> {
+        Self::with_envs(vec![env], config)
+    }
+
+    /// A fresh run on K envs stepped side by side (all with the same observation size).
+    pub fn with_envs(envs: Vec<E>, config: LearnConfig) -> Result<Self, LearnError> {
+        let config = config.resolve()?;
+        let obs_size = match envs.first() {
+            Some(e) => e.observation_size(),
+            None => {
+                return Err(LearnError::Config(
+                    "at least one environment is needed".into(),
+                ))
+            }
+        };
+        if let Some(e) = envs.iter().find(|e| e.observation_size() != obs_size) {
+            return Err(LearnError::EnvContract(format!(
+                "environments disagree on the observation size ({obs_size} and {})",
+                e.observation_size()
+            )));
+        }
+        let learner = build_learner(&config, obs_size)?;
+        let k = envs.len();
+        let radius = config.neighbourhood.radius;
+        let collectors = (0..k as u64)
+            .map(|i| RolloutCollector::new(config.seed.wrapping_add(i * ENV_SEED_STRIDE), radius))
+            .collect();
+        let envs = envs
+            .into_iter()
+            .enumerate()
+            .map(|(i, env)| Tagged {
+                env,
+                prefix: if k == 1 {
+                    String::new()
+                } else {
+                    format!("e{i}/")
+                },
+            })
+            .collect();
+        Ok(Self {
+            rng: ChaCha8Rng::seed_from_u64(config.seed),
+            envs,
+            learner,
+            collectors,
+            config,
+            obs_size,
+            iteration: 0,
+            timings: TrainTimings::default(),
+        })
+    }
+
+    /// Resumes a single-env run from a checkpoint (see [`Trainer::resume_with_envs`]).
     pub fn resume(env: E, path: &Path) -> Result<Self, LearnError> {
+        Self::resume_with_envs(vec![env], path)
+    }
+
+    /// Resumes a run from a checkpoint: same config, weights, Adam moments, counters and
+    /// RNG stream. Every environment starts a new episode (its seed continues the
+    /// sequence): the episodes in progress when the checkpoint was written are abandoned,
+    /// because a simulator's state cannot be saved. The number of envs must match.
+    pub fn resume_with_envs(envs: Vec<E>, path: &Path) -> Result<Self, LearnError> {
         let ckpt = checkpoint::load(path)?;
         let config = ckpt.meta.config()?;
-        if env.observation_size() != ckpt.meta.obs_size {
-            return Err(LearnError::CheckpointRead {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "observation size {} in checkpoint, {} in environment",
-                    ckpt.meta.obs_size,
-                    env.observation_size()
-                ),
-            });
+        let fail = |reason: String| LearnError::CheckpointRead {
+            path: path.to_path_buf(),
+            reason,
+        };
+        if let Some(env) = envs
+            .iter()
+            .find(|e| e.observation_size() != ckpt.meta.obs_size)
+        {
+            return Err(fail(format!(
+                "observation size {} in checkpoint, {} in environment",
+                ckpt.meta.obs_size,
+                env.observation_size()
+            )));
         }
-        let mut trainer = Self::new(env, config)?;
+        let per_env = ckpt.meta.per_env_counters();
+        if per_env.len() != envs.len() {
+            return Err(fail(format!(
+                "the run used {} environment(s), {} given",
+                per_env.len(),
+                envs.len()
+            )));
+        }
+        let mut trainer = Self::with_envs(envs, config)?;
         checkpoint::restore_into(trainer.learner.as_mut(), &ckpt, path)?;
-        trainer.collector.counters = ckpt.meta.counters;
+        for (c, counters) in trainer.collectors.iter_mut().zip(per_env) {
+            c.counters = counters;
+        }
         trainer.iteration = ckpt.meta.iteration;
-        trainer.rng = ckpt
-            .meta
-            .rng
-            .restore()
-            .map_err(|reason| LearnError::CheckpointRead {
-                path: path.to_path_buf(),
-                reason,
-            })?;
+        trainer.rng = ckpt.meta.rng.restore().map_err(fail)?;
         Ok(trainer)
     }
 
@@ -85,19 +270,53 @@ impl<E: ParallelEnv> Trainer<E> {
         self.iteration
     }
 
+    /// Number of environments stepped side by side.
+    pub fn env_count(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Counters summed over the envs.
+    pub fn counters(&self) -> CollectorCounters {
+        let mut sum = CollectorCounters::default();
+        for c in &self.collectors {
+            sum.episodes_started += c.counters.episodes_started;
+            sum.episodes_finished += c.counters.episodes_finished;
+            sum.env_steps += c.counters.env_steps;
+            sum.agent_steps += c.counters.agent_steps;
+        }
+        sum
+    }
+
+    /// Where the time went since the trainer was built (or resumed).
+    pub fn timings(&self) -> TrainTimings {
+        self.timings
+    }
+
     /// One iteration: collect `ppo.train_batch` agent-steps, update, return the log row.
+    ///
+    /// `env_steps` in the row counts steps of every env (K envs stepped once each = K).
     pub fn iterate(&mut self) -> Result<ProgressRow, LearnError> {
         let start = Instant::now();
-        let (rollout, episodes) = self.collector.collect(
-            &mut self.env,
-            self.learner.as_mut(),
-            self.config.ppo.train_batch,
-            &mut self.rng,
-        )?;
+        let per_env = self.config.ppo.train_batch.div_ceil(self.envs.len());
+        let mut rollout = Rollout::default();
+        let mut episodes = Vec::new();
+        for (env, collector) in self.envs.iter_mut().zip(&mut self.collectors) {
+            let (r, e) = collector.collect(env, self.learner.as_mut(), per_env, &mut self.rng)?;
+            rollout.trajectories.extend(r.trajectories);
+            rollout.env_steps += r.env_steps;
+            episodes.extend(e);
+        }
+        let sampled = Instant::now();
         let stats = self.learner.update(&rollout, &mut self.rng)?;
+        let done = Instant::now();
+        self.timings.sampling += sampled - start;
+        self.timings.updating += done - sampled;
+        self.timings.iterations += 1;
+        self.timings.env_steps += rollout.env_steps as u64;
+        self.timings.agent_steps += rollout.agent_steps() as u64;
         self.iteration += 1;
         let summary = MetricsSummary::of(&episodes);
-        let c = self.collector.counters;
+        let c = self.counters();
         let agent_steps = rollout.agent_steps().max(1);
         Ok(ProgressRow {
             iteration: self.iteration,
@@ -114,7 +333,7 @@ impl<E: ParallelEnv> Trainer<E> {
             aux_loss: stats.aux_loss,
             approx_kl: stats.approx_kl,
             clip_fraction: stats.clip_fraction,
-            steps_per_second: rollout.env_steps as f64 / start.elapsed().as_secs_f64().max(1e-9),
+            steps_per_second: rollout.env_steps as f64 / (done - start).as_secs_f64().max(1e-9),
         })
     }
 
@@ -140,7 +359,8 @@ impl<E: ParallelEnv> Trainer<E> {
             config_toml: self.config.to_toml_string(),
             obs_size: self.obs_size,
             iteration: self.iteration,
-            counters: self.collector.counters,
+            counters: self.counters(),
+            env_counters: self.collectors.iter().map(|c| c.counters).collect(),
             rng: RngState::of(&self.rng),
         }
     }
@@ -150,19 +370,30 @@ impl<E: ParallelEnv> Trainer<E> {
         checkpoint::save(path, self.learner.as_ref(), &self.checkpoint_meta())
     }
 
-    /// Evaluates the current policy deterministically on the trainer's env (see
-    /// [`evaluate`]); the training episode in progress is abandoned.
+    /// Evaluates the current policy deterministically on env 0 (see [`evaluate`]); the
+    /// training episodes in progress are abandoned (every env starts a new one).
     pub fn evaluate(
         &mut self,
         episodes: usize,
         seed: u64,
     ) -> Result<Vec<EpisodeMetrics>, LearnError> {
         let radius = self.config.neighbourhood.radius;
-        let out = evaluate(&mut self.env, self.learner.as_mut(), episodes, seed, radius);
-        // The collector's episode was interrupted: start the next one fresh.
-        let counters = self.collector.counters;
-        self.collector = RolloutCollector::new(self.config.seed, radius);
-        self.collector.counters = counters;
+        let out = evaluate(
+            &mut self.envs[0],
+            self.learner.as_mut(),
+            episodes,
+            seed,
+            radius,
+        );
+        // The collectors' episodes were interrupted: start the next ones fresh.
+        for (i, c) in self.collectors.iter_mut().enumerate() {
+            let counters = c.counters;
+            *c = RolloutCollector::new(
+                self.config.seed.wrapping_add(i as u64 * ENV_SEED_STRIDE),
+                radius,
+            );
+            c.counters = counters;
+        }
         out
     }
 }
@@ -178,6 +409,9 @@ pub fn evaluate<E: ParallelEnv>(
 ) -> Result<Vec<EpisodeMetrics>, LearnError> {
     let mut collector = RolloutCollector::new(seed, radius);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // Per-agent memory left from training (held orders, LCFs) must not leak into an
+    // evaluation episode that reuses agent ids.
+    learner.episode_reset();
     let out = collector.run_episodes(env, learner, episodes, ActMode::Deterministic, &mut rng);
     learner.episode_reset();
     out

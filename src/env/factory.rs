@@ -1,0 +1,199 @@
+//! The environment factory: one place that turns "which env" (a net path or
+//! `synthetic`) into environments the trainer and the evaluator drive.
+//!
+//! [`EnvSpec`] says what to build; [`build_envs`] builds K of them as [`AnyEnv`], one enum
+//! over the concrete environments, so the CLI and the learner never name a concrete type.
+//!
+//! **Seam for the SUMO environment**: today [`EnvSource::Sumo`] resolves the scenario (so a
+//! missing or malformed net is reported as such) and then fails with
+//! [`FactoryError::SumoNotBuilt`]. When the SUMO-backed env lands, the integrator adds an
+//! `AnyEnv::Sumo(..)` variant (three match arms in the `ParallelEnv` impl below) and
+//! replaces the body of [`build_sumo`]; nothing else changes.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, StepResult};
+use super::synthetic::{SyntheticConfig, SyntheticError, SyntheticTrack};
+use crate::scenario::{Scenario, ScenarioError, ScenarioKind};
+
+/// The `--net` value that selects the synthetic test track instead of a SUMO network.
+pub const SYNTHETIC: &str = "synthetic";
+
+/// Where the environment comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EnvSource {
+    /// The synthetic track (a test fixture, no SUMO).
+    Synthetic,
+    /// A SUMO network, with an optional scenario spec (TOML; default: built in for the four
+    /// scenarios, generic for any other net).
+    Sumo {
+        net: PathBuf,
+        scenario: Option<PathBuf>,
+    },
+}
+
+impl EnvSource {
+    /// `synthetic` or a path to a `.net.xml`.
+    pub fn from_net(net: &str, scenario: Option<PathBuf>) -> Self {
+        if net == SYNTHETIC {
+            EnvSource::Synthetic
+        } else {
+            EnvSource::Sumo {
+                net: PathBuf::from(net),
+                scenario,
+            }
+        }
+    }
+
+    /// A short name for run folders and reports: `synthetic`, a scenario name
+    /// (`tollgate`), or the net's file stem.
+    pub fn short_name(&self) -> String {
+        match self {
+            EnvSource::Synthetic => SYNTHETIC.to_string(),
+            EnvSource::Sumo { net, .. } => net_stem(net),
+        }
+    }
+}
+
+/// The file name of a net without `.net.xml` (`sumo_nets/tollgate.net.xml` -> `tollgate`).
+pub fn net_stem(net: &Path) -> String {
+    net.file_name()
+        .and_then(|n| n.to_str())
+        .map(|n| {
+            n.trim_end_matches(".xml")
+                .trim_end_matches(".net")
+                .to_string()
+        })
+        .unwrap_or_else(|| "net".to_string())
+}
+
+/// The scenario a net path names, if it is one of the four.
+pub fn scenario_kind_of(net: &str) -> Option<ScenarioKind> {
+    if net == SYNTHETIC {
+        return None;
+    }
+    ScenarioKind::from_stem(&net_stem(Path::new(net)))
+}
+
+/// What to build.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvSpec {
+    pub source: EnvSource,
+    /// Target number of live agents; `None` keeps the scenario's (the synthetic track: 6).
+    pub agents: Option<usize>,
+    /// Episode horizon in steps; `None` keeps the scenario's.
+    pub horizon: Option<usize>,
+    /// Base seed of the env's own randomness (SUMO's `--seed`); episodes are reset with the
+    /// learner's episode seeds.
+    pub seed: u64,
+}
+
+/// Why no environment could be built.
+#[derive(Debug, thiserror::Error)]
+pub enum FactoryError {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The SUMO-backed environment is not part of this build yet.
+    #[error(
+        "the SUMO environment is not built yet: scenario {scenario} ({net}) resolved with {agents} \
+         agents, but there is no SUMO-backed ParallelEnv to run it; use --net synthetic to \
+         exercise the training pipeline"
+    )]
+    SumoNotBuilt {
+        net: PathBuf,
+        scenario: String,
+        agents: usize,
+    },
+    #[error("invalid environment setting: {0}")]
+    Invalid(String),
+}
+
+/// Errors of a running [`AnyEnv`].
+#[derive(Debug, thiserror::Error)]
+pub enum AnyEnvError {
+    #[error(transparent)]
+    Synthetic(#[from] SyntheticError),
+}
+
+/// Any of the environments this build can run.
+#[derive(Debug)]
+pub enum AnyEnv {
+    Synthetic(SyntheticTrack),
+}
+
+/// Builds `count` environments (the trainer steps them side by side).
+pub fn build_envs(spec: &EnvSpec, count: usize) -> Result<Vec<AnyEnv>, FactoryError> {
+    if count == 0 {
+        return Err(FactoryError::Invalid("envs must be >= 1".into()));
+    }
+    match &spec.source {
+        EnvSource::Synthetic => (0..count).map(|_| build_synthetic(spec)).collect(),
+        EnvSource::Sumo { net, scenario } => build_sumo(spec, net, scenario.as_deref(), count),
+    }
+}
+
+fn build_synthetic(spec: &EnvSpec) -> Result<AnyEnv, FactoryError> {
+    let mut config = SyntheticConfig::default();
+    if let Some(n) = spec.agents {
+        if n == 0 {
+            return Err(FactoryError::Invalid("env.agents must be >= 1".into()));
+        }
+        config.num_agents = n;
+    }
+    if let Some(h) = spec.horizon {
+        if h < 2 {
+            return Err(FactoryError::Invalid("env.horizon must be >= 2".into()));
+        }
+        config.horizon = h;
+        config.respawn_until = config.respawn_until.min(h * 3 / 4);
+    }
+    Ok(AnyEnv::Synthetic(SyntheticTrack::new(config)))
+}
+
+/// The SUMO arm of the seam: replace the final `Err` with the SUMO env's constructor.
+fn build_sumo(
+    spec: &EnvSpec,
+    net: &Path,
+    scenario: Option<&Path>,
+    _count: usize,
+) -> Result<Vec<AnyEnv>, FactoryError> {
+    let s = Scenario::load(net, scenario)?;
+    let agents = spec.agents.unwrap_or(s.agents);
+    Err(FactoryError::SumoNotBuilt {
+        net: net.to_path_buf(),
+        scenario: s.kind.name().to_string(),
+        agents,
+    })
+}
+
+impl ParallelEnv for AnyEnv {
+    type Error = AnyEnvError;
+
+    fn observation_size(&self) -> usize {
+        match self {
+            AnyEnv::Synthetic(e) => e.observation_size(),
+        }
+    }
+
+    fn reset(
+        &mut self,
+        seed: u64,
+    ) -> Result<(BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>), Self::Error> {
+        match self {
+            AnyEnv::Synthetic(e) => Ok(e.reset(seed)?),
+        }
+    }
+
+    fn step(&mut self, actions: &BTreeMap<AgentId, Action>) -> Result<StepResult, Self::Error> {
+        match self {
+            AnyEnv::Synthetic(e) => Ok(e.step(actions)?),
+        }
+    }
+
+    fn agents(&self) -> Vec<AgentId> {
+        match self {
+            AnyEnv::Synthetic(e) => e.agents(),
+        }
+    }
+}

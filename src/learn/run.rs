@@ -1,0 +1,590 @@
+//! Training runs on disk: the run config (TOML: `[run]`, `[env]`, `[learn]`), the run
+//! folder ([`RunDir`]), the `progress.csv` writer ([`ProgressWriter`]) and a
+//! [`TrainSession`] that ties a [`Trainer`] to its folder (rows, checkpoints, plot).
+//!
+//! Run folder layout:
+//!
+//! ```text
+//! RUN/config.toml                resolved config (run + env + learn), written atomically
+//! RUN/progress.csv               one row per iteration, flushed after each
+//! RUN/learning_curve.png         success rate and mean reward vs env steps (atomic)
+//! RUN/checkpoints/last.ckpt      the latest checkpoint (atomic)
+//! RUN/checkpoints/iter-NNNNNN.ckpt  every `run.checkpoint_every` iterations
+//! RUN/eval-*.json, generalization-*.{csv,png}   written by `eval`
+//! ```
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::checkpoint::write_atomically;
+use super::metrics::ProgressRow;
+use super::plot;
+use super::trainer::Trainer;
+use super::{LearnConfig, LearnError};
+use crate::env::api::ParallelEnv;
+use crate::env::factory::{EnvSource, EnvSpec};
+use crate::scenario::ScenarioKind;
+
+/// Errors of run configs and run folders.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("cannot read config {path}: {source}")]
+    ConfigRead {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The TOML does not parse or does not fit the schema; `key` is the offending key
+    /// (dotted, e.g. `learn.ppo.train_batch`) when it could be located.
+    #[error("config {origin}: key `{key}`: {message}")]
+    ConfigKey {
+        origin: String,
+        key: String,
+        message: String,
+    },
+    #[error("config {origin}: {message}")]
+    ConfigParse { origin: String, message: String },
+    #[error(
+        "run folder {0} already holds a run (config.toml or progress.csv); use --resume {0} to \
+         continue it or choose another --out"
+    )]
+    RunExists(PathBuf),
+    #[error("run folder {0} does not exist")]
+    RunMissing(PathBuf),
+    #[error("{path} is not a run folder: {what} is missing")]
+    NotARun { path: PathBuf, what: String },
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot read {path}: {reason}")]
+    Read { path: PathBuf, reason: String },
+    #[error(transparent)]
+    Learn(#[from] LearnError),
+    #[error("cannot draw {path}: {message}")]
+    Plot { path: PathBuf, message: String },
+}
+
+/// Run-level settings (`[run]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunSettings {
+    /// Train until this many environment steps (summed over the envs) are done.
+    pub steps: u64,
+    /// Environments stepped side by side (K); the batch is split evenly between them.
+    pub envs: usize,
+    /// Write a numbered checkpoint every this many iterations (0: only `last.ckpt`, which
+    /// is written after every iteration).
+    pub checkpoint_every: u64,
+    /// Keep at most this many numbered checkpoints, the newest (0: keep all).
+    pub keep_checkpoints: usize,
+    /// Redraw the learning curve every this many iterations (and at the end).
+    pub plot_every: u64,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        Self {
+            steps: 1_000_000,
+            envs: 1,
+            checkpoint_every: 50,
+            keep_checkpoints: 0,
+            plot_every: 5,
+        }
+    }
+}
+
+/// Environment settings (`[env]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvSettings {
+    /// A `.net.xml` path, or `synthetic` for the synthetic test track.
+    pub net: Option<String>,
+    /// A scenario spec (TOML, `configs/scenarios/`); default: built in for the four
+    /// scenarios, generic for any other net.
+    pub scenario: Option<PathBuf>,
+    /// Number of agents; default: the scenario's (CoPO's 20/40/10/30).
+    pub agents: Option<usize>,
+    /// Episode horizon in steps; default: the scenario's (1000).
+    pub horizon: Option<usize>,
+}
+
+/// A whole run config: `[run]`, `[env]` and `[learn]` (the learner's [`LearnConfig`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunConfig {
+    pub run: RunSettings,
+    pub env: EnvSettings,
+    pub learn: LearnConfig,
+}
+
+/// The shipped run configs, one per scenario (`configs/<name>.toml`), built in so
+/// `train --net sumo_nets/tollgate.net.xml` needs no `--config`.
+pub fn builtin_config_text(kind: ScenarioKind) -> Option<&'static str> {
+    Some(match kind {
+        ScenarioKind::Bottleneck => include_str!("../../configs/bottleneck.toml"),
+        ScenarioKind::Tollgate => include_str!("../../configs/tollgate.toml"),
+        ScenarioKind::Parking => include_str!("../../configs/parking.toml"),
+        ScenarioKind::Intersection => include_str!("../../configs/intersection.toml"),
+        _ => return None,
+    })
+}
+
+/// The dotted key at byte `offset` of a TOML text: the last `[section]` header before
+/// it plus the key on its line.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let before = &text[..offset.min(text.len())];
+    let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let key = line.split('=').next()?.trim();
+    let section = before[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    if key.is_empty() || key.starts_with('[') {
+        return section;
+    }
+    Some(match section {
+        Some(s) => format!("{s}.{key}"),
+        None => key.to_string(),
+    })
+}
+
+impl RunConfig {
+    /// Parses a run config; `origin` (a file name) is named in every error.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, RunError> {
+        toml::from_str(text).map_err(|e| {
+            let message = e.message().to_string();
+            match e.span().and_then(|s| key_at(text, s.start)) {
+                Some(key) => RunError::ConfigKey {
+                    origin: origin.to_string(),
+                    key,
+                    message,
+                },
+                None => RunError::ConfigParse {
+                    origin: origin.to_string(),
+                    message: e.to_string(),
+                },
+            }
+        })
+    }
+
+    /// Reads and parses a run config file.
+    pub fn from_file(path: &Path) -> Result<Self, RunError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RunError::ConfigRead {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The built-in config of one of the four scenarios.
+    pub fn builtin(kind: ScenarioKind) -> Option<Self> {
+        let text = builtin_config_text(kind)?;
+        Some(
+            Self::from_toml_str(text, &format!("configs/{}.toml", kind.name()))
+                .expect("shipped configs parse (tested)"),
+        )
+    }
+
+    /// Validates every value (`origin` is named in errors); returns the resolved config.
+    pub fn resolve(mut self, origin: &str) -> Result<Self, RunError> {
+        let invalid = |key: &str, message: String| RunError::ConfigKey {
+            origin: origin.to_string(),
+            key: key.to_string(),
+            message,
+        };
+        if self.run.envs == 0 {
+            return Err(invalid("run.envs", "must be >= 1".into()));
+        }
+        if self.run.steps == 0 {
+            return Err(invalid("run.steps", "must be >= 1".into()));
+        }
+        if self.run.plot_every == 0 {
+            return Err(invalid("run.plot_every", "must be >= 1".into()));
+        }
+        if self.env.net.as_deref().is_none_or(str::is_empty) {
+            return Err(invalid(
+                "env.net",
+                "no environment: pass --net or set env.net (a .net.xml path or `synthetic`)".into(),
+            ));
+        }
+        if self.env.agents == Some(0) {
+            return Err(invalid("env.agents", "must be >= 1".into()));
+        }
+        self.learn = match self.learn.resolve() {
+            Ok(l) => l,
+            Err(LearnError::Config(msg)) => {
+                let key = msg.split_whitespace().next().unwrap_or("learn").to_string();
+                return Err(invalid(&format!("learn.{key}"), msg));
+            }
+            Err(e) => return Err(e.into()),
+        };
+        Ok(self)
+    }
+
+    /// The environment this config asks for.
+    pub fn env_spec(&self) -> EnvSpec {
+        EnvSpec {
+            source: EnvSource::from_net(
+                self.env.net.as_deref().unwrap_or_default(),
+                self.env.scenario.clone(),
+            ),
+            agents: self.env.agents,
+            horizon: self.env.horizon,
+            seed: self.learn.seed,
+        }
+    }
+
+    /// The config as TOML (the run folder's `config.toml`).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a RunConfig always serialises")
+    }
+}
+
+/// A run folder (layout in the module doc).
+#[derive(Debug, Clone)]
+pub struct RunDir {
+    root: PathBuf,
+}
+
+impl RunDir {
+    /// Creates a new run folder (and its parents). Fails if it already holds a run, or
+    /// if it cannot be written (tested by writing `config.toml` later, see
+    /// [`RunDir::write_config`]).
+    pub fn create(root: &Path) -> Result<Self, RunError> {
+        let dir = Self {
+            root: root.to_path_buf(),
+        };
+        if dir.config_path().exists() || dir.progress_path().exists() {
+            return Err(RunError::RunExists(root.to_path_buf()));
+        }
+        std::fs::create_dir_all(dir.checkpoints_dir()).map_err(|source| RunError::Write {
+            path: dir.checkpoints_dir(),
+            source,
+        })?;
+        Ok(dir)
+    }
+
+    /// Opens an existing run folder (it must hold `config.toml`).
+    pub fn open(root: &Path) -> Result<Self, RunError> {
+        if !root.is_dir() {
+            return Err(RunError::RunMissing(root.to_path_buf()));
+        }
+        let dir = Self {
+            root: root.to_path_buf(),
+        };
+        if !dir.config_path().is_file() {
+            return Err(RunError::NotARun {
+                path: root.to_path_buf(),
+                what: "config.toml".into(),
+            });
+        }
+        Ok(dir)
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+    pub fn config_path(&self) -> PathBuf {
+        self.root.join("config.toml")
+    }
+    pub fn progress_path(&self) -> PathBuf {
+        self.root.join("progress.csv")
+    }
+    pub fn curve_path(&self) -> PathBuf {
+        self.root.join("learning_curve.png")
+    }
+    pub fn checkpoints_dir(&self) -> PathBuf {
+        self.root.join("checkpoints")
+    }
+    pub fn last_checkpoint_path(&self) -> PathBuf {
+        self.checkpoints_dir().join("last.ckpt")
+    }
+    /// `checkpoints/iter-NNNNNN.ckpt`.
+    pub fn numbered_checkpoint_path(&self, iteration: u64) -> PathBuf {
+        self.checkpoints_dir()
+            .join(format!("iter-{iteration:06}.ckpt"))
+    }
+
+    /// The last checkpoint, which must exist.
+    pub fn require_last_checkpoint(&self) -> Result<PathBuf, RunError> {
+        let p = self.last_checkpoint_path();
+        if p.is_file() {
+            Ok(p)
+        } else {
+            Err(RunError::NotARun {
+                path: self.root.clone(),
+                what: "checkpoints/last.ckpt (no training iteration finished)".into(),
+            })
+        }
+    }
+
+    /// Writes the resolved config atomically.
+    pub fn write_config(&self, config: &RunConfig) -> Result<(), RunError> {
+        let path = self.config_path();
+        write_atomically(&path, config.to_toml_string().as_bytes())
+            .map_err(|source| RunError::Write { path, source })
+    }
+
+    /// Reads the run's resolved config.
+    pub fn read_config(&self) -> Result<RunConfig, RunError> {
+        let path = self.config_path();
+        RunConfig::from_file(&path)?.resolve(&path.display().to_string())
+    }
+
+    /// Numbered checkpoints, oldest first.
+    pub fn numbered_checkpoints(&self) -> Vec<PathBuf> {
+        let mut out: Vec<PathBuf> = std::fs::read_dir(self.checkpoints_dir())
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("iter-") && n.ends_with(".ckpt"))
+            })
+            .collect();
+        out.sort();
+        out
+    }
+
+    /// Deletes the oldest numbered checkpoints beyond `keep` (0: keep all).
+    pub fn prune_checkpoints(&self, keep: usize) -> Result<(), RunError> {
+        if keep == 0 {
+            return Ok(());
+        }
+        let all = self.numbered_checkpoints();
+        for p in &all[..all.len().saturating_sub(keep)] {
+            std::fs::remove_file(p).map_err(|source| RunError::Write {
+                path: p.clone(),
+                source,
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// Parses one `progress.csv` line written by [`ProgressRow::csv_line`].
+pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
+    let f: Vec<&str> = line.trim().split(',').collect();
+    if f.len() != ProgressRow::CSV_HEADER.split(',').count() {
+        return None;
+    }
+    let u = |i: usize| f[i].parse::<u64>().ok();
+    let x = |i: usize| f[i].parse::<f64>().ok();
+    Some(ProgressRow {
+        iteration: u(0)?,
+        env_steps: u(1)?,
+        agent_steps: u(2)?,
+        episodes: u(3)?,
+        success_rate: x(4)?,
+        safety: x(5)?,
+        efficiency: x(6)?,
+        mean_reward: x(7)?,
+        policy_loss: x(8)?,
+        value_loss: x(9)?,
+        entropy: x(10)?,
+        aux_loss: x(11)?,
+        approx_kl: x(12)?,
+        clip_fraction: x(13)?,
+        steps_per_second: x(14)?,
+    })
+}
+
+/// Appends rows to `progress.csv`, flushing after each, and keeps them for the plot.
+pub struct ProgressWriter {
+    path: PathBuf,
+    file: std::fs::File,
+    rows: Vec<ProgressRow>,
+}
+
+impl ProgressWriter {
+    /// A new `progress.csv` with its header.
+    pub fn create(path: &Path) -> Result<Self, RunError> {
+        Self::with_rows(path, Vec::new())
+    }
+
+    /// Continues a `progress.csv` at a checkpoint of `iteration`: rows after it (written
+    /// after the checkpoint by a run that was then interrupted) are dropped, so the file
+    /// matches the resumed state. The file is rewritten atomically first.
+    pub fn resume(path: &Path, iteration: u64) -> Result<Self, RunError> {
+        let text = std::fs::read_to_string(path).map_err(|e| RunError::Read {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        let mut rows = Vec::new();
+        for (n, line) in text.lines().enumerate().skip(1) {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let row = parse_progress_line(line).ok_or_else(|| RunError::Read {
+                path: path.to_path_buf(),
+                reason: format!("line {} is not a progress row", n + 1),
+            })?;
+            if row.iteration <= iteration {
+                rows.push(row);
+            }
+        }
+        Self::with_rows(path, rows)
+    }
+
+    fn with_rows(path: &Path, rows: Vec<ProgressRow>) -> Result<Self, RunError> {
+        let write_err = |source| RunError::Write {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut text = format!("{}\n", ProgressRow::CSV_HEADER);
+        for r in &rows {
+            text.push_str(&r.csv_line());
+            text.push('\n');
+        }
+        write_atomically(path, text.as_bytes()).map_err(write_err)?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(write_err)?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            file,
+            rows,
+        })
+    }
+
+    /// Appends one row and flushes it to the OS.
+    pub fn append(&mut self, row: &ProgressRow) -> Result<(), RunError> {
+        writeln!(self.file, "{}", row.csv_line())
+            .and_then(|_| self.file.flush())
+            .map_err(|source| RunError::Write {
+                path: self.path.clone(),
+                source,
+            })?;
+        self.rows.push(row.clone());
+        Ok(())
+    }
+
+    /// Every row so far (resumed ones included).
+    pub fn rows(&self) -> &[ProgressRow] {
+        &self.rows
+    }
+}
+
+/// A trainer bound to its run folder: each [`TrainSession::iterate`] trains one
+/// iteration, appends the row, writes `last.ckpt` (and a numbered checkpoint every
+/// `run.checkpoint_every`) and redraws the learning curve every `run.plot_every`.
+pub struct TrainSession<E: ParallelEnv> {
+    pub trainer: Trainer<E>,
+    pub dir: RunDir,
+    pub config: RunConfig,
+    progress: ProgressWriter,
+}
+
+impl<E: ParallelEnv> TrainSession<E> {
+    /// Starts a new run in `dir` (which [`RunDir::create`] made): writes `config.toml`
+    /// and the `progress.csv` header before any training, so an unwritable folder fails
+    /// at once.
+    pub fn start(dir: RunDir, config: RunConfig, envs: Vec<E>) -> Result<Self, RunError> {
+        dir.write_config(&config)?;
+        let progress = ProgressWriter::create(&dir.progress_path())?;
+        let trainer = Trainer::with_envs(envs, config.learn.clone())?;
+        Ok(Self {
+            trainer,
+            dir,
+            config,
+            progress,
+        })
+    }
+
+    /// Resumes a run from `checkpoints/last.ckpt`. `config` is the run's config (possibly
+    /// with a raised `run.steps`); the learner config comes from the checkpoint.
+    pub fn resume(dir: RunDir, config: RunConfig, envs: Vec<E>) -> Result<Self, RunError> {
+        let ckpt = dir.require_last_checkpoint()?;
+        let trainer = Trainer::resume_with_envs(envs, &ckpt)?;
+        let progress = ProgressWriter::resume(&dir.progress_path(), trainer.iteration())?;
+        dir.write_config(&config)?;
+        Ok(Self {
+            trainer,
+            dir,
+            config,
+            progress,
+        })
+    }
+
+    /// Environment steps done (summed over the envs).
+    pub fn env_steps(&self) -> u64 {
+        self.trainer.counters().env_steps
+    }
+
+    /// Whether `run.steps` is reached.
+    pub fn finished(&self) -> bool {
+        self.env_steps() >= self.config.run.steps
+    }
+
+    /// The rows so far.
+    pub fn rows(&self) -> &[ProgressRow] {
+        self.progress.rows()
+    }
+
+    /// One iteration with its bookkeeping (see the type doc).
+    pub fn iterate(&mut self) -> Result<ProgressRow, RunError> {
+        let row = self.trainer.iterate()?;
+        self.progress.append(&row)?;
+        self.trainer
+            .save_checkpoint(&self.dir.last_checkpoint_path())?;
+        let every = self.config.run.checkpoint_every;
+        if every > 0 && row.iteration % every == 0 {
+            self.trainer
+                .save_checkpoint(&self.dir.numbered_checkpoint_path(row.iteration))?;
+            self.dir
+                .prune_checkpoints(self.config.run.keep_checkpoints)?;
+        }
+        if row.iteration % self.config.run.plot_every == 0 || self.finished() {
+            self.plot()?;
+        }
+        Ok(row)
+    }
+
+    /// Redraws `learning_curve.png`.
+    pub fn plot(&self) -> Result<(), RunError> {
+        let title = format!(
+            "{} on {}",
+            self.config.learn.algorithm,
+            self.config.env_spec().source.short_name()
+        );
+        plot::learning_curve(&self.dir.curve_path(), &title, self.progress.rows())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn key_at_names_the_section_and_key() {
+        let text = "[run]\nsteps = 5\n[learn.ppo]\ntrain_batch = \"x\"\n";
+        let off = text.find("\"x\"").unwrap();
+        assert_eq!(key_at(text, off).as_deref(), Some("learn.ppo.train_batch"));
+        assert_eq!(key_at(text, 7).as_deref(), Some("run.steps"));
+    }
+
+    #[test]
+    fn progress_lines_round_trip() {
+        let row = ProgressRow {
+            iteration: 3,
+            env_steps: 300,
+            success_rate: 0.25,
+            ..Default::default()
+        };
+        let back = parse_progress_line(&row.csv_line()).unwrap();
+        assert_eq!(back.iteration, 3);
+        assert_eq!(back.env_steps, 300);
+        assert_eq!(back.success_rate, 0.25);
+    }
+}
