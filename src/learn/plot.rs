@@ -115,12 +115,16 @@ where
     Ok(())
 }
 
-/// `learning_curve.png`: success rate (top) and mean reward per agent-step (bottom)
-/// against environment steps.
+/// `learning_curve.png`: success rate (top; iterations in which episodes finished) and
+/// mean reward per agent-step (bottom) against environment steps.
 pub fn learning_curve(path: &Path, title: &str, rows: &[ProgressRow]) -> Result<(), RunError> {
+    // Success is a mean over the episodes that finished in an iteration: iterations
+    // where none finished have no value (the row holds 0) and are left out.
     let success: Vec<(f64, f64)> = rows
         .iter()
-        .map(|r| (r.env_steps as f64, r.success_rate))
+        .enumerate()
+        .filter(|(i, r)| r.episodes > if *i == 0 { 0 } else { rows[i - 1].episodes })
+        .map(|(_, r)| (r.env_steps as f64, r.success_rate))
         .collect();
     let reward: Vec<(f64, f64)> = rows
         .iter()

@@ -62,6 +62,11 @@ impl TrainTimings {
     pub fn env_steps_per_second(&self) -> f64 {
         self.env_steps as f64 / self.total_seconds().max(1e-9)
     }
+
+    /// Projected wall-clock seconds for `env_steps` environment steps at this speed.
+    pub fn projected_seconds(&self, env_steps: u64) -> f64 {
+        env_steps as f64 / self.env_steps_per_second().max(1e-9)
+    }
 }
 
 /// An env whose agent ids get a prefix (`e<k>/`), so that K envs driven by one learner
@@ -335,6 +340,27 @@ impl<E: ParallelEnv> Trainer<E> {
             clip_fraction: stats.clip_fraction,
             steps_per_second: rollout.env_steps as f64 / (done - start).as_secs_f64().max(1e-9),
         })
+    }
+
+    /// Measures training speed: `warmup` untimed iterations (allocations, caches), then
+    /// iterations until at least `env_steps` more environment steps are done; returns the
+    /// timings of the measured part only.
+    pub fn bench(
+        &mut self,
+        warmup: u64,
+        env_steps: u64,
+        on_progress: &mut dyn FnMut(&ProgressRow),
+    ) -> Result<TrainTimings, LearnError> {
+        for _ in 0..warmup {
+            let row = self.iterate()?;
+            on_progress(&row);
+        }
+        self.timings = TrainTimings::default();
+        while self.timings.env_steps < env_steps {
+            let row = self.iterate()?;
+            on_progress(&row);
+        }
+        Ok(self.timings)
     }
 
     /// Runs `iterations` iterations, calling `on_progress` after each.

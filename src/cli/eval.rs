@@ -1,0 +1,150 @@
+//! `traco-sumo eval`: evaluate a run's policy (deterministic: the policy mean) or the
+//! uniform random baseline; print a table, write JSON, and with several `--agents` the
+//! generalisation curve (CSV and PNG).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use traco_sumo::env::factory::build_envs;
+use traco_sumo::learn::checkpoint::write_atomically;
+use traco_sumo::learn::eval::{evaluate_checkpoint, evaluate_random, EvalReport};
+use traco_sumo::learn::plot::{generalisation_curve, GeneralisationPoint};
+use traco_sumo::learn::run::RunDir;
+
+/// Evaluate a trained policy (or a random baseline) on the run's environment.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The run folder.
+    #[arg(long)]
+    pub run: PathBuf,
+    /// Agent counts to evaluate at, e.g. `10,20,30,40` (default: the run's).
+    #[arg(long, value_delimiter = ',')]
+    pub agents: Vec<usize>,
+    /// Episodes per agent count.
+    #[arg(long, default_value_t = 10)]
+    pub episodes: usize,
+    /// Seed of the first episode (episode n uses seed + n); the default keeps evaluation
+    /// episodes apart from training ones (training uses learn.seed + n).
+    #[arg(long, default_value_t = 1_000_000)]
+    pub seed: u64,
+    /// The checkpoint to evaluate (default: RUN/checkpoints/last.ckpt).
+    #[arg(long, conflicts_with = "random")]
+    pub checkpoint: Option<PathBuf>,
+    /// Evaluate the uniform random policy instead (the baseline).
+    #[arg(long)]
+    pub random: bool,
+}
+
+pub fn run(args: EvalArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(args.episodes > 0, "--episodes must be >= 1");
+    anyhow::ensure!(
+        args.agents.iter().all(|&a| a > 0),
+        "--agents values must be >= 1"
+    );
+    let dir = RunDir::open(&args.run)?;
+    let config = dir.read_config()?;
+    let checkpoint = if args.random {
+        None
+    } else {
+        Some(match &args.checkpoint {
+            Some(c) if c.is_file() => c.clone(),
+            Some(c) => anyhow::bail!("checkpoint {} does not exist", c.display()),
+            None => dir.require_last_checkpoint()?,
+        })
+    };
+    let tag = match &checkpoint {
+        None => "random".to_string(),
+        Some(c) => c
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "checkpoint".into()),
+    };
+    let counts: Vec<Option<usize>> = if args.agents.is_empty() {
+        vec![None]
+    } else {
+        args.agents.iter().copied().map(Some).collect()
+    };
+    let mut reports = Vec::new();
+    for agents in counts {
+        let mut spec = config.env_spec();
+        if agents.is_some() {
+            spec.agents = agents;
+        }
+        let shown = agents.or(config.env.agents);
+        eprintln!(
+            "evaluating {tag} on {} with {} agents, {} episodes",
+            spec.source.short_name(),
+            shown.map_or("the scenario's".to_string(), |a| a.to_string()),
+            args.episodes
+        );
+        let mut env = build_envs(&spec, 1)?.remove(0);
+        let report = match &checkpoint {
+            Some(c) => evaluate_checkpoint(&mut env, c, shown, args.episodes, args.seed)?,
+            None => evaluate_random(&mut env, shown, args.episodes, args.seed)?,
+        };
+        reports.push(report);
+    }
+    print!("{}", EvalReport::table(&reports));
+
+    let json_path = dir
+        .root()
+        .join(format!("eval-{tag}-s{}.json", args.seed));
+    let json = serde_json::json!({
+        "run": dir.root(),
+        "checkpoint": checkpoint,
+        "seed": args.seed,
+        "episodes": args.episodes,
+        "results": reports,
+    });
+    write_atomically(
+        &json_path,
+        serde_json::to_string_pretty(&json)
+            .expect("reports serialise")
+            .as_bytes(),
+    )
+    .with_context(|| format!("writing {}", json_path.display()))?;
+    println!("wrote {}", json_path.display());
+
+    if reports.len() > 1 {
+        let points: Vec<GeneralisationPoint> = reports
+            .iter()
+            .map(|r| GeneralisationPoint {
+                agents: r.agents.unwrap_or(0),
+                success_rate: r.success_rate.mean,
+                safety: r.safety.mean,
+                efficiency: r.efficiency.mean,
+            })
+            .collect();
+        let stem = format!("generalization-{tag}-s{}", args.seed);
+        let csv_path = dir.root().join(format!("{stem}.csv"));
+        let mut csv = String::from(
+            "agents,episodes,success_rate,success_std,safety,safety_std,efficiency,efficiency_std\n",
+        );
+        for r in &reports {
+            csv.push_str(&format!(
+                "{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
+                r.agents.unwrap_or(0),
+                r.episodes,
+                r.success_rate.mean,
+                r.success_rate.std,
+                r.safety.mean,
+                r.safety.std,
+                r.efficiency.mean,
+                r.efficiency.std
+            ));
+        }
+        write_atomically(&csv_path, csv.as_bytes())
+            .with_context(|| format!("writing {}", csv_path.display()))?;
+        let png_path = dir.root().join(format!("{stem}.png"));
+        let title = format!(
+            "{tag} ({}) on {}",
+            reports[0].algorithm,
+            config.env_spec().source.short_name()
+        );
+        generalisation_curve(&png_path, &title, &points)?;
+        println!("wrote {}", csv_path.display());
+        println!("wrote {}", png_path.display());
+    }
+    Ok(())
+}
