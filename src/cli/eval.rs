@@ -87,9 +87,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     }
     print!("{}", EvalReport::table(&reports));
 
-    let json_path = dir
-        .root()
-        .join(format!("eval-{tag}-s{}.json", args.seed));
+    let json_path = dir.root().join(format!("eval-{tag}-s{}.json", args.seed));
     let json = serde_json::json!({
         "run": dir.root(),
         "checkpoint": checkpoint,

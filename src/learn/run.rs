@@ -30,7 +30,7 @@ use crate::scenario::ScenarioKind;
 /// Errors of run configs and run folders.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("cannot read config {path}: {source}")]
+    #[error("cannot read config {path}")]
     ConfigRead {
         path: PathBuf,
         #[source]
@@ -55,7 +55,7 @@ pub enum RunError {
     RunMissing(PathBuf),
     #[error("{path} is not a run folder: {what} is missing")]
     NotARun { path: PathBuf, what: String },
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Write {
         path: PathBuf,
         #[source]

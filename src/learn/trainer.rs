@@ -411,7 +411,15 @@ impl<E: ParallelEnv> Trainer<E> {
             seed,
             radius,
         );
-        // The collectors' episodes were interrupted: start the next ones fresh.
+        self.abandon_episodes();
+        out
+    }
+
+    /// Abandons the episodes in progress: every env starts a new one at the next
+    /// iteration (seeds continue the sequence). This is exactly what a resume does, so a
+    /// run that calls it at iteration N matches a run checkpointed at N and resumed.
+    pub fn abandon_episodes(&mut self) {
+        let radius = self.config.neighbourhood.radius;
         for (i, c) in self.collectors.iter_mut().enumerate() {
             let counters = c.counters;
             *c = RolloutCollector::new(
@@ -420,7 +428,7 @@ impl<E: ParallelEnv> Trainer<E> {
             );
             c.counters = counters;
         }
-        out
+        self.learner.episode_reset();
     }
 }
 
