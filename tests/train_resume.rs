@@ -47,7 +47,7 @@ fn weights(t: &Trainer<SyntheticTrack>) -> Vec<(String, Vec<f32>)> {
         .into_iter()
         .map(|(n, t)| {
             let flat = t.flatten(0, -1);
-            (n, Vec::<f32>::try_from(&flat).unwrap())
+            (n, Vec::<f32>::from(&flat))
         })
         .collect();
     v.sort_by(|a, b| a.0.cmp(&b.0));
