@@ -1,5 +1,6 @@
 //! `traco-sumo bench`: performance measurements against a baseline measured in the same run.
 
+use super::bench_train;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 use traco_sumo::bench::traci::{self, TraciBenchConfig};
@@ -25,10 +26,14 @@ pub enum Which {
         #[arg(long, default_value_t = 3)]
         repeats: u32,
     },
+    /// Agent steps/s of training with learning included, sampling vs update time, and the
+    /// projected time for 1 M environment steps.
+    Train(bench_train::BenchTrainArgs),
 }
 
 pub fn run(bench: Bench) -> anyhow::Result<()> {
     match bench.which {
+        Which::Train(args) => bench_train::run_bench_train(args),
         Which::Traci {
             steps,
             sumo_binary,

@@ -2,8 +2,11 @@
 //! dispatches.
 
 mod bench;
+mod bench_train;
+mod eval;
 mod fcd_summary;
 mod nets;
+mod train;
 
 use clap::{Parser, Subcommand};
 
@@ -23,6 +26,10 @@ pub enum Command {
     Nets(nets::NetsArgs),
     /// Summarise an FCD trace: per-vehicle table, CSV, JSON, trajectory and time-space pictures.
     FcdSummary(fcd_summary::FcdSummaryArgs),
+    /// Train a learner on a scenario, writing a run folder (or continue one: --resume).
+    Train(train::TrainArgs),
+    /// Evaluate a run's policy (or a random baseline): metrics table, JSON, sweep curve.
+    Eval(eval::EvalArgs),
 }
 
 /// Runs the parsed command.
@@ -31,5 +38,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(b) => bench::run(b),
         Command::Nets(args) => nets::run(args),
         Command::FcdSummary(args) => fcd_summary::run(args),
+        Command::Train(args) => train::run(args),
+        Command::Eval(args) => eval::run(args),
     }
 }

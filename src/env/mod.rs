@@ -7,6 +7,7 @@
 pub mod api;
 pub mod conformance;
 pub mod error;
+pub mod factory;
 pub mod geometry;
 pub mod lidar;
 pub mod metrics;
