@@ -5,6 +5,6 @@
 
 pub mod bench;
 pub mod env;
-pub mod scenario;
 pub mod learn;
+pub mod scenario;
 pub mod traci;

@@ -30,15 +30,8 @@ use crate::env::geometry::{EgoFrame, Point2};
 use crate::env::lidar::LidarConfig;
 use crate::env::outcome::TollFlags;
 
-/// The four scenarios; each has its own observation layout.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ScenarioKind {
-    Bottleneck,
-    Tollgate,
-    ParkingLot,
-    Intersection,
-}
+/// The scenario kind decides the layout (the scenario module's kind: one definition).
+pub use crate::scenario::ScenarioKind;
 
 /// How the road edges enter the observation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -87,13 +80,17 @@ impl ObservationLayout {
     /// The reference layout of a scenario.
     pub fn for_scenario(kind: ScenarioKind) -> Self {
         match kind {
-            ScenarioKind::Intersection | ScenarioKind::ParkingLot => ObservationLayout {
-                edge_sensing: EdgeSensing::Distances,
-                lane_sensing: LaneSensing::LateralOffset,
-                navigation_checkpoints: 2,
-                lidar: LidarConfig::default(),
-                toll_flags: false,
-            },
+            // Any other network (Generic) uses the intersection-style layout: two edge distances,
+            // navigation and a 72 x 40 m lidar fit any road network.
+            ScenarioKind::Intersection | ScenarioKind::Parking | ScenarioKind::Generic => {
+                ObservationLayout {
+                    edge_sensing: EdgeSensing::Distances,
+                    lane_sensing: LaneSensing::LateralOffset,
+                    navigation_checkpoints: 2,
+                    lidar: LidarConfig::default(),
+                    toll_flags: false,
+                }
+            }
             // MetaDrive's MABottleneck: side_detector and lane_line_detector with 4 lasers
             // each (their range is the MetaDrive default, 50 m).
             ScenarioKind::Bottleneck => ObservationLayout {
@@ -516,7 +513,7 @@ mod tests {
             91
         );
         assert_eq!(
-            ObservationLayout::for_scenario(ScenarioKind::ParkingLot).size(),
+            ObservationLayout::for_scenario(ScenarioKind::Parking).size(),
             91
         );
         assert_eq!(

@@ -11,7 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::env::api::Outcome;
-use crate::env::observation::ScenarioKind;
+use crate::scenario::ScenarioKind;
 
 /// The tollgate's speed rule.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
