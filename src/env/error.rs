@@ -53,6 +53,20 @@ pub enum EnvError {
         #[source]
         source: std::io::Error,
     },
+    /// Talking to SUMO failed (launch, a rejected command, a lost connection at reset).
+    #[error("SUMO: {0}")]
+    Traci(#[from] crate::traci::TraciError),
+    /// The scenario (network or config) could not be loaded.
+    #[error("scenario: {0}")]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// `step` was called before `reset` or after the episode ended.
+    #[error(
+        "no episode is running: call reset first (the last episode ended when no agent was left)"
+    )]
+    NoEpisode,
+    /// A live agent was given no action.
+    #[error("agent {0} is alive but got no action; every agent in agents() must act")]
+    MissingAction(crate::env::api::AgentId),
     /// Serialising metrics failed.
     #[error("cannot serialise metrics: {0}")]
     Serialise(String),

@@ -15,6 +15,8 @@ pub mod observation;
 pub mod outcome;
 pub mod population;
 pub mod reward;
+pub mod sumo;
 pub mod synthetic;
+pub mod vec_env;
 
 pub use error::{EnvError, GeometryError};

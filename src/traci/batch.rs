@@ -298,6 +298,15 @@ impl Batch {
         Self::handle(self.push(cmd::GET_VERSION, None, "", Expect::Version, |_| {}))
     }
 
+    /// Restarts the simulation in the same SUMO process with `args` (SUMO's command line
+    /// without the binary and `--remote-port`): TraCI's load (0x01). Much faster than a new
+    /// process (about 10 ms for the scenario nets); subscriptions and vehicles are gone after it.
+    pub fn load<S: AsRef<str>>(&mut self, args: &[S]) -> Handle<()> {
+        Self::handle(self.push(cmd::LOAD, None, "", Expect::StatusOnly, |b| {
+            b.put_typed_string_list(args)
+        }))
+    }
+
     /// Sets the client order for runs with several clients (`--num-clients`).
     pub fn set_order(&mut self, order: i32) -> Handle<()> {
         Self::handle(

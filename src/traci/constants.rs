@@ -20,6 +20,8 @@ pub const INVALID_INT: i32 = -1073741824;
 pub mod cmd {
     /// getVersion: answered by a status and a `0x00` result carrying the API version.
     pub const GET_VERSION: u8 = 0x00;
+    /// load: typed string list of SUMO arguments; restarts the simulation in place.
+    pub const LOAD: u8 = 0x01;
     /// simulationStep: raw f64 target time; deferred to the end of the message by SUMO.
     pub const SIMULATION_STEP: u8 = 0x02;
     /// setOrder: raw i32 client order for multi-client runs.
@@ -336,6 +338,7 @@ variable_ids! {
 pub fn command_name(cmd_id: u8, var: Option<u8>) -> String {
     let fixed = match cmd_id {
         cmd::GET_VERSION => Some("getVersion"),
+        cmd::LOAD => Some("load"),
         cmd::SIMULATION_STEP => Some("simulationStep"),
         cmd::SET_ORDER => Some("setOrder"),
         cmd::ADD_SUBSCRIPTION_FILTER => Some("addSubscriptionFilter"),

@@ -1,0 +1,112 @@
+//! [`SumoEnvConfig`]: what a SUMO-backed environment runs (TOML-able, every field optional).
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::env::neighbourhood::DEFAULT_NEIGHBOUR_RADIUS;
+
+fn default_net() -> PathBuf {
+    PathBuf::from("sumo_nets/tollgate.net.xml")
+}
+fn default_radius() -> f64 {
+    DEFAULT_NEIGHBOUR_RADIUS
+}
+fn default_accel() -> f64 {
+    2.6
+}
+fn default_decel() -> f64 {
+    4.5
+}
+fn default_max_speed_lat() -> f64 {
+    1.0
+}
+fn default_agent_steps() -> u64 {
+    1000
+}
+fn default_delay_done() -> u32 {
+    25
+}
+fn default_true() -> bool {
+    true
+}
+fn default_timeout() -> f64 {
+    10.0
+}
+
+/// Configuration of one [`SumoEnv`](super::SumoEnv).
+///
+/// ```
+/// let c: traco_sumo::env::sumo::SumoEnvConfig =
+///     toml::from_str("net = 'sumo_nets/intersection.net.xml'\nnum_agents = 4").unwrap();
+/// assert_eq!(c.neighbour_radius, 40.0);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SumoEnvConfig {
+    /// The SUMO network (`.net.xml`). One of the four generated scenarios gets its built-in
+    /// scenario config, any other network a generic scenario (fringe spawns).
+    #[serde(default = "default_net")]
+    pub net: PathBuf,
+    /// A scenario config (TOML `ScenarioSpec`) that replaces the built-in one.
+    #[serde(default)]
+    pub scenario_config: Option<PathBuf>,
+    /// The additional file with the agents' `agent` vType; `None` = the net's sibling
+    /// `<stem>.add.xml` if it exists (otherwise the vType is created over TraCI-less
+    /// defaults: SUMO's default type with the scenario's sizes is *not* applied).
+    #[serde(default)]
+    pub additional: Option<PathBuf>,
+    /// Overrides the scenario's agent count (20 bottleneck, 40 tollgate, 10 parking, 30
+    /// intersection).
+    #[serde(default)]
+    pub num_agents: Option<usize>,
+    /// Default seed of SUMO's own RNG (`--seed`); `reset(seed)` draws the spawns from `seed`.
+    #[serde(default)]
+    pub sumo_seed: u64,
+    /// The SUMO binary; `None` = `$SUMO_BINARY`, else `sumo`.
+    #[serde(default)]
+    pub sumo_binary: Option<PathBuf>,
+    /// Extra SUMO arguments appended to the fixed ones (e.g. `["--fcd-output", "f.xml"]`).
+    #[serde(default)]
+    pub extra_sumo_args: Vec<String>,
+    /// Neighbourhood radius reported in the infos, metres.
+    #[serde(default = "default_radius")]
+    pub neighbour_radius: f64,
+    /// Acceleration at longitudinal action +1, m/s² (SUMO's passenger default).
+    #[serde(default = "default_accel")]
+    pub max_acceleration: f64,
+    /// Deceleration at longitudinal action -1, m/s² (SUMO's passenger default).
+    #[serde(default = "default_decel")]
+    pub max_deceleration: f64,
+    /// Lateral speed at lateral action ±1, m/s (SUMO's default maxSpeedLat).
+    #[serde(default = "default_max_speed_lat")]
+    pub max_lateral_speed: f64,
+    /// Per-agent step limit (a truncation).
+    #[serde(default = "default_agent_steps")]
+    pub max_agent_steps: u64,
+    /// Steps a crashed / out-of-road agent stands still before it is removed.
+    #[serde(default = "default_delay_done")]
+    pub delay_done_steps: u32,
+    /// New agents replace finished ones until the horizon.
+    #[serde(default = "default_true")]
+    pub respawn: bool,
+    /// Bound on one TraCI round trip, seconds: a hung SUMO counts as lost after it.
+    #[serde(default = "default_timeout")]
+    pub traci_timeout_s: f64,
+}
+
+impl Default for SumoEnvConfig {
+    fn default() -> Self {
+        toml::from_str("").expect("every field has a default")
+    }
+}
+
+impl SumoEnvConfig {
+    /// The default config for `net`.
+    pub fn for_net(net: impl Into<PathBuf>) -> Self {
+        SumoEnvConfig {
+            net: net.into(),
+            ..Self::default()
+        }
+    }
+}

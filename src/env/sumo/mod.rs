@@ -1,0 +1,935 @@
+//! [`SumoEnv`]: the multi-agent environment on a real SUMO process (PettingZoo-style parallel
+//! API), gluing the TraCI client, the scenario and the simulator-independent core.
+//!
+//! One environment step is **one TraCI round trip**: every setter (speeds, lateral moves,
+//! removals, the adds of agents born in the previous step) and the simulation step go in one
+//! message; the reply carries the subscribed vehicle variables and the step's colliding ids.
+//! Outcomes, rewards, observations (lidar), neighbourhoods and the population are computed in
+//! Rust from those values. See README "Environment" for the rules.
+//!
+//! The core ([`SumoCore`]) is async so that [`VecEnv`](crate::env::vec_env::VecEnv) can step
+//! several instances concurrently on one thread; [`SumoEnv`] wraps one core in its own
+//! current-thread runtime for the synchronous [`ParallelEnv`] API.
+
+pub mod agent;
+pub mod config;
+pub mod control;
+pub mod spawn;
+pub mod world;
+
+use std::collections::{BTreeMap, HashSet};
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+pub use config::SumoEnvConfig;
+
+use crate::env::api::{
+    Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv, ResetOutput, StepResult,
+};
+use crate::env::geometry::OrientedRect;
+use crate::env::lidar::{Lidar, LidarScene, LineDetector};
+use crate::env::metrics::{EfficiencyNorm, EpisodeMetrics, EpisodeTally};
+use crate::env::neighbourhood::{AgentPose, NeighbourFinder};
+use crate::env::observation::{EdgeSensing, LaneSensing, ObservationBuilder, ObservationInputs};
+use crate::env::outcome::{
+    detect_outcome, DestinationStatus, OutcomeInputs, OutcomeRules, RoadBounds,
+};
+use crate::env::population::{Departure, Population, PopulationConfig};
+use crate::env::reward::{step_reward, RewardConfig, RewardInputs};
+use crate::env::EnvError;
+use crate::scenario::{sumo_files, Scenario};
+use crate::traci::constants::vehicle_var as vv;
+use crate::traci::{
+    simulation, Batch, Domain, LaunchOptions, MoveToXY, RemoveReason, TraciClient, TraciError,
+    VehicleSpec,
+};
+
+use agent::Agent;
+use control::Control;
+use spawn::{SpawnPoint, Spawner};
+use world::World;
+
+/// Vehicle variables subscribed for every agent.
+const AGENT_VARS: [u8; 9] = [
+    vv::POSITION,
+    vv::SPEED,
+    vv::ANGLE,
+    vv::LANE_ID,
+    vv::LANE_INDEX,
+    vv::LANE_POSITION,
+    vv::LATERAL_LANE_POSITION,
+    vv::ROAD_ID,
+    vv::LATERAL_SPEED,
+];
+/// Speed mode 32: every safety check off (TRACI.md §4).
+const SPEED_MODE_ALL_OFF: i32 = 32;
+/// Lane change mode 0: SUMO makes no lane or sub-lane change of its own.
+const LANE_CHANGE_MODE_NONE: i32 = 0;
+/// keepRoute bits for moveToXY: 1 stay on the route + 2 exact position (may leave the road).
+const KEEP_ROUTE_EXACT: i8 = 3;
+
+/// Where the time of the steps went, accumulated since the core was made.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StepTimings {
+    pub steps: u64,
+    /// Building the batch, the round trip to SUMO and decoding the reply.
+    pub sumo: Duration,
+    /// Lidar, detectors and the composition of observations.
+    pub observation: Duration,
+    /// Everything else (state updates, outcomes, rewards, population, neighbours).
+    pub rest: Duration,
+}
+
+/// The async environment core: one SUMO process, one episode at a time.
+pub struct SumoCore {
+    config: SumoEnvConfig,
+    scenario: Scenario,
+    world: World,
+    spawner: Spawner,
+    builder: ObservationBuilder,
+    lidar: Lidar,
+    side: Option<LineDetector>,
+    lane_lines: Option<LineDetector>,
+    control: Control,
+    rules: OutcomeRules,
+    reward: RewardConfig,
+    finder: NeighbourFinder,
+    population: Population,
+    num_agents: usize,
+    additional: Option<String>,
+    client: Option<TraciClient>,
+    batch: Batch,
+    rng: ChaCha8Rng,
+    /// Active agents (born agents not yet in SUMO included), by id.
+    active: BTreeMap<AgentId, Agent>,
+    /// Finished agents still standing (crash, out of road) until their removal.
+    lingering: BTreeMap<AgentId, Agent>,
+    /// Vehicles to remove from SUMO in the next message.
+    to_remove: Vec<AgentId>,
+    /// Vehicles to stop (speed 0) in the next message.
+    to_stop: Vec<AgentId>,
+    collisions: HashSet<String>,
+    episode_step: u64,
+    running: bool,
+    episodes: u64,
+    seed: u64,
+    tally: EpisodeTally,
+    last_metrics: Option<EpisodeMetrics>,
+    timings: StepTimings,
+    scratch_obs: Vec<f32>,
+    scratch_lidar: Vec<f32>,
+    scratch_side: Vec<f32>,
+    scratch_lane: Vec<f32>,
+}
+
+impl std::fmt::Debug for SumoCore {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SumoCore")
+            .field("net", &self.config.net)
+            .field("episode_step", &self.episode_step)
+            .field("active", &self.active.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl SumoCore {
+    /// Loads the scenario and prepares everything; SUMO starts at the first reset.
+    pub fn new(config: SumoEnvConfig) -> Result<SumoCore, EnvError> {
+        let scenario = Scenario::load(&config.net, config.scenario_config.as_deref())?;
+        let num_agents = config.num_agents.unwrap_or(scenario.agents);
+        if num_agents == 0 || num_agents > scenario.slot_count() {
+            return Err(EnvError::NotEnoughSpawnSlots {
+                requested: num_agents,
+                available: scenario.slot_count(),
+            });
+        }
+        let world = World::new(&scenario)?;
+        let spawner = Spawner::new(&scenario)?;
+        let builder = ObservationBuilder::for_scenario(scenario.kind);
+        let layout = *builder.layout();
+        let lidar = Lidar::new(layout.lidar)?;
+        let side = match layout.edge_sensing {
+            EdgeSensing::SideDetector(c) => Some(LineDetector::new(c)?),
+            EdgeSensing::Distances => None,
+        };
+        let lane_lines = match layout.lane_sensing {
+            LaneSensing::LaneLineDetector(c) => Some(LineDetector::new(c)?),
+            LaneSensing::LateralOffset => None,
+        };
+        let control = Control {
+            max_acceleration: positive("max_acceleration", config.max_acceleration)?,
+            max_deceleration: positive("max_deceleration", config.max_deceleration)?,
+            max_lateral_speed: positive("max_lateral_speed", config.max_lateral_speed)?,
+            max_speed: scenario.vehicle.max_speed,
+            dt: scenario.step_length,
+        };
+        let rules = OutcomeRules {
+            horizon: scenario.horizon as u64,
+            max_agent_steps: config.max_agent_steps,
+            ..OutcomeRules::default()
+        };
+        let mut reward = RewardConfig::for_scenario(scenario.kind);
+        reward.speed_scale = scenario.vehicle.max_speed;
+        if let (Some(t), Some(zone)) = (reward.toll.as_mut(), scenario.toll.as_ref()) {
+            t.speed_limit = zone.speed_limit;
+            t.max_speed = scenario.vehicle.max_speed;
+        }
+        let population = Population::new(PopulationConfig {
+            num_agents,
+            horizon: scenario.horizon as u64,
+            delay_done_steps: config.delay_done_steps,
+            respawn: config.respawn,
+        })?;
+        let finder = NeighbourFinder::new(config.neighbour_radius)?;
+        let additional = match &config.additional {
+            Some(p) => Some(p.display().to_string()),
+            None => {
+                let name = config
+                    .net
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .unwrap_or("");
+                let stem = name.trim_end_matches(".xml").trim_end_matches(".net");
+                let add = config.net.with_file_name(format!("{stem}.add.xml"));
+                add.exists().then(|| add.display().to_string())
+            }
+        };
+        Ok(SumoCore {
+            scratch_lidar: vec![1.0; lidar.num_rays()],
+            scratch_side: vec![1.0; side.as_ref().map_or(0, |d| d.num_rays())],
+            scratch_lane: vec![1.0; lane_lines.as_ref().map_or(0, |d| d.num_rays())],
+            scratch_obs: Vec::with_capacity(builder.size()),
+            config,
+            scenario,
+            world,
+            spawner,
+            builder,
+            lidar,
+            side,
+            lane_lines,
+            control,
+            rules,
+            reward,
+            finder,
+            population,
+            num_agents,
+            additional,
+            client: None,
+            batch: Batch::new(),
+            rng: ChaCha8Rng::seed_from_u64(0),
+            active: BTreeMap::new(),
+            lingering: BTreeMap::new(),
+            to_remove: Vec::new(),
+            to_stop: Vec::new(),
+            collisions: HashSet::new(),
+            episode_step: 0,
+            running: false,
+            episodes: 0,
+            seed: 0,
+            tally: EpisodeTally::default(),
+            last_metrics: None,
+            timings: StepTimings::default(),
+        })
+    }
+
+    /// The resolved scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Values per observation.
+    pub fn observation_size(&self) -> usize {
+        self.builder.size()
+    }
+
+    /// The agents that must act in the next step.
+    pub fn agents(&self) -> Vec<AgentId> {
+        self.active.keys().cloned().collect()
+    }
+
+    /// True while an episode runs (some agent is left to act).
+    pub fn is_running(&self) -> bool {
+        self.running
+    }
+
+    /// Steps of the current episode so far.
+    pub fn episode_step(&self) -> u64 {
+        self.episode_step
+    }
+
+    /// Metrics of the last finished episode.
+    pub fn last_episode_metrics(&self) -> Option<&EpisodeMetrics> {
+        self.last_metrics.as_ref()
+    }
+
+    /// Accumulated step timings.
+    pub fn timings(&self) -> StepTimings {
+        self.timings
+    }
+
+    /// The pid of the SUMO process, while one runs.
+    pub fn sumo_pid(&self) -> Option<u32> {
+        self.client
+            .as_ref()
+            .and_then(|c| c.process())
+            .map(|p| p.pid())
+    }
+
+    /// The agent's SUMO state as last read (tests, debugging).
+    pub fn agent(&self, id: &AgentId) -> Option<&Agent> {
+        self.active.get(id).or_else(|| self.lingering.get(id))
+    }
+
+    /// SUMO's command line (without the binary and `--remote-port`).
+    pub fn sumo_args(&self, seed: u64) -> Vec<String> {
+        let mut args: Vec<String> = vec!["-n".into(), self.config.net.display().to_string()];
+        if let Some(add) = &self.additional {
+            args.extend(["-a".into(), add.clone()]);
+        }
+        args.extend([
+            "--step-length".into(),
+            self.scenario.step_length.to_string(),
+        ]);
+        // The same options as the scenario's .sumocfg (one list in scenario::sumo_files).
+        for (_, opt, value) in sumo_files::SIM_OPTIONS
+            .iter()
+            .filter(|(_, o, _)| *o != "step-length")
+        {
+            args.push(format!("--{opt}"));
+            args.push((*value).to_owned());
+        }
+        args.extend([
+            "--seed".into(),
+            (seed % i32::MAX as u64).to_string(),
+            "--no-step-log".into(),
+            "--no-warnings".into(),
+            // No schema lookups on the web when SUMO_HOME is unset (TRACI.md §8.8).
+            "--xml-validation".into(),
+            "never".into(),
+        ]);
+        args.extend(self.config.extra_sumo_args.iter().cloned());
+        args
+    }
+
+    async fn ensure_sumo(&mut self, seed: u64) -> Result<(), EnvError> {
+        let args = self.sumo_args(seed);
+        if let Some(client) = self.client.as_mut() {
+            // Fast path: restart the simulation inside the running SUMO (about 10 ms).
+            self.batch.clear();
+            self.batch.load(&args);
+            let ok = match client.execute(&mut self.batch).await {
+                Ok(reply) => reply.check().is_ok(),
+                Err(_) => false,
+            };
+            if ok {
+                return Ok(());
+            }
+            self.client = None;
+        }
+        let mut options = LaunchOptions::new(args);
+        options.binary = self.config.sumo_binary.clone();
+        options.read_timeout = Duration::from_secs_f64(self.config.traci_timeout_s.max(0.1));
+        self.client = Some(TraciClient::launch(&options).await?);
+        Ok(())
+    }
+
+    /// Starts an episode: (re)starts SUMO, adds the routes, draws `num_agents` spawn slots.
+    /// The agents enter SUMO with the first step's message; their first observations are
+    /// computed from their exact spawn poses.
+    pub async fn reset(&mut self, seed: u64) -> Result<ResetOutput, EnvError> {
+        self.finish_episode_metrics();
+        self.ensure_sumo(seed).await?;
+        self.batch.clear();
+        for plan in self.world.routes.iter().flatten() {
+            self.batch.route_add(&plan.id, &plan.edges);
+        }
+        self.batch
+            .simulation_subscribe(&[simulation::COLLIDING_IDS.id, simulation::ARRIVED_IDS.id]);
+        let client = self.client.as_mut().ok_or(EnvError::NoEpisode)?;
+        match client.execute(&mut self.batch).await {
+            Ok(reply) => reply.check()?,
+            Err(e) => {
+                self.client = None;
+                return Err(e.into());
+            }
+        }
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.seed = seed;
+        self.population.reset();
+        self.active.clear();
+        self.lingering.clear();
+        self.to_remove.clear();
+        self.to_stop.clear();
+        self.tally = EpisodeTally::default();
+        self.episode_step = 0;
+        let points = self
+            .spawner
+            .draw_reset(self.num_agents, &self.world, &mut self.rng)?;
+        for p in points {
+            self.spawn_agent(p)?;
+        }
+        self.running = !self.active.is_empty();
+        let mut observations = BTreeMap::new();
+        let mut infos = BTreeMap::new();
+        let ids = self.agents();
+        self.observe(&ids, &mut observations, &mut infos)?;
+        Ok((observations, infos))
+    }
+
+    /// A new agent at `p`, added to SUMO with the next message.
+    fn spawn_agent(&mut self, p: SpawnPoint) -> Result<(), EnvError> {
+        let slot = &self.spawner.slots[p.slot];
+        let road = slot.road;
+        let taken = self.taken_spaces();
+        let dests = &self.scenario.spawn_roads[road].destinations;
+        let free: Vec<usize> = (0..dests.len())
+            .filter(|&d| {
+                self.spawner
+                    .space_of_destination(&dests[d].edge)
+                    .is_none_or(|s| !taken.contains(s))
+                    && slot.space.as_deref().is_none_or(|own| {
+                        self.spawner.space_of_destination(&dests[d].edge) != Some(own)
+                    })
+            })
+            .collect();
+        let dest = if free.is_empty() {
+            self.rng.gen_range(0..dests.len().max(1))
+        } else {
+            free[self.rng.gen_range(0..free.len())]
+        };
+        let body = self.spawner.body(&p)?;
+        let id = self.population.spawn();
+        self.tally.record_spawn();
+        let space = slot.space.clone().or_else(|| {
+            self.spawner
+                .space_of_destination(&dests[dest].edge)
+                .map(str::to_owned)
+        });
+        let agent = Agent::born(
+            id.clone(),
+            (road, dest),
+            body,
+            p,
+            space,
+            self.scenario.toll.as_ref(),
+        );
+        self.active.insert(id, agent);
+        Ok(())
+    }
+
+    /// Parking spaces that are some live agent's start or destination.
+    fn taken_spaces(&self) -> HashSet<String> {
+        self.active
+            .values()
+            .chain(self.lingering.values())
+            .filter_map(|a| a.space.clone())
+            .collect()
+    }
+
+    /// One environment step; see the module docs.
+    pub async fn step(
+        &mut self,
+        actions: &BTreeMap<AgentId, Action>,
+    ) -> Result<StepResult, EnvError> {
+        if !self.running {
+            return Err(EnvError::NoEpisode);
+        }
+        for (id, a) in actions {
+            if !self.active.contains_key(id) {
+                return Err(EnvError::UnknownAgent(id.0.clone()));
+            }
+            if !a.iter().all(|v| v.is_finite()) {
+                return Err(EnvError::config(
+                    "action",
+                    format!("{id}: {a:?}"),
+                    "must be finite",
+                ));
+            }
+        }
+        if let Some(id) = self.active.keys().find(|id| !actions.contains_key(*id)) {
+            return Err(EnvError::MissingAction(id.clone()));
+        }
+        let t0 = Instant::now();
+        self.build_batch(actions);
+        let result = match self.client.as_mut() {
+            Some(client) => client.execute(&mut self.batch).await.map(|_| ()),
+            None => Err(TraciError::Closed),
+        };
+        let t1 = Instant::now();
+        self.timings.sumo += t1 - t0;
+        self.timings.steps += 1;
+        match result {
+            Ok(()) => {}
+            Err(TraciError::InvalidBatch(m)) => return Err(TraciError::InvalidBatch(m).into()),
+            Err(e) => {
+                tracing::warn!("SUMO lost mid-episode: {e}");
+                return Ok(self.simulator_lost(actions));
+            }
+        }
+        self.episode_step += 1;
+        let obs_time = self.after_step(actions)?;
+        self.timings.observation += obs_time.1;
+        self.timings.rest += t1.elapsed().saturating_sub(obs_time.1);
+        Ok(obs_time.0)
+    }
+
+    /// Queues this step's commands: removals, stops, the newborns' adds, every agent's control.
+    fn build_batch(&mut self, actions: &BTreeMap<AgentId, Action>) {
+        let b = &mut self.batch;
+        b.clear();
+        for id in self.to_remove.drain(..) {
+            b.vehicle_remove(&id.0, RemoveReason::Vaporized);
+        }
+        for id in self.to_stop.drain(..) {
+            b.vehicle_set_speed(&id.0, 0.0);
+            b.vehicle_change_sublane(&id.0, 0.0);
+        }
+        let type_id = &self.scenario.vehicle.id;
+        for (id, agent) in self.active.iter_mut() {
+            if let Some(p) = agent.pending.take() {
+                let plan = &self.world.routes[agent.route.0][agent.route.1];
+                let mut spec = VehicleSpec::on_route(&plan.id);
+                spec.type_id = type_id.clone();
+                spec.depart_lane = p.lane_index.to_string();
+                spec.depart_pos = format!("{:.3}", p.lane_position);
+                b.vehicle_add(&id.0, &spec);
+                // moveToXY right after add inserts the car now, exactly at the slot.
+                b.vehicle_move_to_xy(
+                    &id.0,
+                    &MoveToXY {
+                        edge_id: p.edge.clone(),
+                        lane_index: p.lane_index as i32,
+                        x: p.front.x,
+                        y: p.front.y,
+                        angle: p.angle_deg,
+                        keep_route: KEEP_ROUTE_EXACT,
+                    },
+                );
+                b.vehicle_set_speed_mode(&id.0, SPEED_MODE_ALL_OFF);
+                b.vehicle_set_lane_change_mode(&id.0, LANE_CHANGE_MODE_NONE);
+                b.subscribe(Domain::Vehicle, &id.0, &AGENT_VARS);
+            }
+            let action = actions.get(id).copied().unwrap_or([0.0, 0.0]);
+            let bounds = agent.road_bounds(&self.world);
+            let cmd = self.control.command(
+                action,
+                agent.speed,
+                agent.body.rect(),
+                agent.body.front(),
+                bounds,
+            );
+            agent.last_action = control::clip(action);
+            agent.commanded_speed = cmd.speed;
+            b.vehicle_set_speed(&id.0, cmd.speed);
+            match cmd.exit_to {
+                Some(p) => {
+                    b.vehicle_move_to_xy(
+                        &id.0,
+                        &MoveToXY {
+                            edge_id: String::new(),
+                            lane_index: -1,
+                            x: p.x,
+                            y: p.y,
+                            angle: crate::env::geometry::heading_to_navigational(
+                                agent.body.heading(),
+                            ),
+                            keep_route: KEEP_ROUTE_EXACT,
+                        },
+                    );
+                }
+                None if cmd.lateral != 0.0 => {
+                    b.vehicle_change_sublane(&id.0, cmd.lateral);
+                }
+                None => {}
+            }
+        }
+        b.simulation_step();
+    }
+
+    /// Reads the step's results and computes outcomes, rewards, the population and
+    /// observations. Returns the result and the time spent on observations.
+    fn after_step(
+        &mut self,
+        actions: &BTreeMap<AgentId, Action>,
+    ) -> Result<(StepResult, Duration), EnvError> {
+        let store = match self.client.as_ref() {
+            Some(c) => c.subscriptions(),
+            None => return Err(EnvError::NoEpisode),
+        };
+        self.collisions.clear();
+        if let Ok(Some(ids)) = store.get(simulation::COLLIDING_IDS, "") {
+            self.collisions.extend(ids);
+        }
+        let dt = self.scenario.step_length;
+        for agent in self.active.values_mut().chain(self.lingering.values_mut()) {
+            agent.read(store, &self.world, dt);
+        }
+        let mut res = StepResult::default();
+        let mut finished: Vec<(AgentId, Outcome)> = Vec::new();
+        let step = self.episode_step;
+        for (id, agent) in self.active.iter_mut() {
+            agent.steps += 1;
+            let inside = self.world.in_toll_block(&agent.body.center());
+            let toll = agent.toll.as_mut().map(|t| t.update(step, inside));
+            let plan = &self.world.routes[agent.route.0][agent.route.1];
+            let final_edge = plan.edges.last().map(String::as_str).unwrap_or("");
+            let outcome = if agent.vanished {
+                // SUMO dropped the car: at the end of its route that is an arrival.
+                Some(if agent.road_id == final_edge {
+                    Outcome::Success
+                } else {
+                    Outcome::SimulatorLost
+                })
+            } else {
+                let road = agent.road_bounds(&self.world);
+                let dest_road = self.world.edges.get(final_edge).map(|e| RoadBounds {
+                    left: &e.left,
+                    right: &e.right,
+                });
+                let remaining = self
+                    .world
+                    .lanes
+                    .get(&agent.lane_id)
+                    .map_or(f64::INFINITY, |l| l.length - agent.lane_pos);
+                detect_outcome(
+                    &self.rules,
+                    &OutcomeInputs {
+                        body: &agent.body,
+                        road,
+                        off_network: agent.off_network,
+                        destination: DestinationStatus {
+                            on_final_edge: agent.road_id == final_edge,
+                            remaining_on_final_lane: remaining,
+                            road: dest_road,
+                        },
+                        collided: self.collisions.contains(&id.0),
+                        obstacles: &self.world.obstacles,
+                        toll,
+                        episode_step: step,
+                        agent_steps: agent.steps,
+                    },
+                )
+            };
+            let r = step_reward(
+                &self.reward,
+                &RewardInputs {
+                    progress: agent.progress,
+                    speed: agent.speed,
+                    in_toll_block: inside,
+                },
+                outcome,
+            );
+            res.rewards.insert(id.clone(), r);
+            res.terminations
+                .insert(id.clone(), outcome.is_some_and(|o| !o.is_truncation()));
+            res.truncations
+                .insert(id.clone(), outcome.is_some_and(Outcome::is_truncation));
+            if let Some(o) = outcome {
+                finished.push((id.clone(), o));
+            }
+        }
+        for id in self.population.tick() {
+            if self.lingering.remove(&id).is_some_and(|a| !a.vanished) {
+                self.to_remove.push(id);
+            }
+        }
+        // Observations of everyone who acted, before the finished leave (their final ones).
+        let acted: Vec<AgentId> = actions.keys().cloned().collect();
+        let mut outcomes = BTreeMap::new();
+        for (id, o) in finished {
+            self.tally.record_outcome(o);
+            let departure = self.population.finish(&id, o)?;
+            outcomes.insert(id.clone(), o);
+            if let Some(agent) = self.active.remove(&id) {
+                match departure {
+                    Departure::AfterSteps(_) if !agent.vanished => {
+                        self.to_stop.push(id.clone());
+                        self.lingering.insert(id.clone(), agent);
+                    }
+                    _ => {
+                        if !agent.vanished {
+                            self.to_remove.push(id.clone());
+                        }
+                        // Kept until the observations below are built.
+                        self.lingering.insert(id.clone(), agent);
+                    }
+                }
+            }
+        }
+        // Respawns into free first slots.
+        let quota = self.population.spawn_quota(step);
+        if quota > 0 {
+            let bodies: Vec<OrientedRect> = self
+                .active
+                .values()
+                .chain(self.lingering.values())
+                .map(|a| *a.body.rect())
+                .collect();
+            let taken = self.taken_spaces();
+            let points = self.spawner.draw_respawn(
+                quota,
+                &bodies,
+                |s| taken.contains(s),
+                &self.world,
+                &mut self.rng,
+            );
+            for p in points {
+                self.spawn_agent(p)?;
+            }
+        }
+        let t_obs = Instant::now();
+        let mut ids = acted;
+        ids.extend(
+            self.active
+                .keys()
+                .filter(|id| !actions.contains_key(*id))
+                .cloned(),
+        );
+        self.observe(&ids, &mut res.observations, &mut res.infos)?;
+        let obs_time = t_obs.elapsed();
+        for (id, o) in outcomes {
+            if let Some(info) = res.infos.get_mut(&id) {
+                info.outcome = Some(o);
+            }
+            // Removed-at-once agents leave the scene now that their final view is built.
+            if !self.population.lingering().any(|l| *l == id) {
+                self.lingering.remove(&id);
+            }
+        }
+        if self.active.is_empty() {
+            self.running = false;
+            self.finish_episode_metrics();
+        }
+        Ok((res, obs_time))
+    }
+
+    /// Observations and infos (with neighbours) of `ids` (active or just finished agents).
+    fn observe(
+        &mut self,
+        ids: &[AgentId],
+        observations: &mut BTreeMap<AgentId, Observation>,
+        infos: &mut BTreeMap<AgentId, AgentInfo>,
+    ) -> Result<(), EnvError> {
+        // Every car in the scene, for the lidar: active agents first, then lingering ones.
+        let rects: Vec<OrientedRect> = self
+            .active
+            .values()
+            .chain(self.lingering.values())
+            .map(|a| *a.body.rect())
+            .collect();
+        let poses: Vec<AgentPose> = self
+            .active
+            .iter()
+            .map(|(id, a)| AgentPose {
+                id: id.clone(),
+                position: a.body.center(),
+                heading: a.body.heading(),
+            })
+            .collect();
+        for id in ids {
+            let Some(agent) = self.active.get(id).or_else(|| self.lingering.get(id)) else {
+                continue;
+            };
+            let ego_index = self.active.keys().position(|i| i == id).or_else(|| {
+                self.lingering
+                    .keys()
+                    .position(|i| i == id)
+                    .map(|k| self.active.len() + k)
+            });
+            let centre = agent.body.center();
+            let heading = agent.body.heading();
+            let lidar_scene = LidarScene {
+                vehicles: &rects,
+                obstacles: &self.world.obstacles,
+                boundaries: &self.world.road_edges,
+            };
+            self.lidar.scan_into(
+                centre,
+                heading,
+                &lidar_scene,
+                ego_index,
+                &mut self.scratch_lidar,
+            )?;
+            if let Some(d) = &self.side {
+                d.scan_into(
+                    centre,
+                    heading,
+                    &self.world.road_edges,
+                    &mut self.scratch_side,
+                )?;
+            }
+            if let Some(d) = &self.lane_lines {
+                d.scan_into(
+                    centre,
+                    heading,
+                    &self.world.lane_lines,
+                    &mut self.scratch_lane,
+                )?;
+            }
+            let plan = &self.world.routes[agent.route.0][agent.route.1];
+            let k =
+                (agent.route_index + usize::from(agent.on_internal)).min(plan.checkpoints.len());
+            let nav_end =
+                (k + self.builder.layout().navigation_checkpoints).min(plan.checkpoints.len());
+            let ego = agent.ego_state(
+                &self.world,
+                self.scenario.vehicle.max_speed,
+                self.control.max_lateral_speed,
+            );
+            let toll = agent.toll.as_ref().map(|t| t.flags()).unwrap_or_default();
+            self.builder.compose_into(
+                &ObservationInputs {
+                    ego: &ego,
+                    frame: agent.body.frame(),
+                    navigation: &plan.checkpoints[k..nav_end],
+                    lidar: &self.scratch_lidar,
+                    side_detector: &self.scratch_side,
+                    lane_line_detector: &self.scratch_lane,
+                    toll,
+                },
+                &mut self.scratch_obs,
+            )?;
+            observations.insert(id.clone(), self.scratch_obs.clone());
+            if let Some(a) = self.active.get_mut(id) {
+                a.last_observation.clone_from(&self.scratch_obs);
+            }
+            let mut info = AgentInfo::default();
+            if let Some(i) = poses.iter().position(|p| p.id == *id) {
+                self.finder.neighbours_of(&poses, i, &mut info.neighbours);
+            }
+            infos.insert(id.clone(), info);
+        }
+        Ok(())
+    }
+
+    /// SUMO died or hung: every live agent is truncated with `SimulatorLost` (last
+    /// observation, reward 0); the next reset starts a new SUMO.
+    fn simulator_lost(&mut self, actions: &BTreeMap<AgentId, Action>) -> StepResult {
+        self.client = None;
+        let mut res = StepResult::default();
+        for id in actions.keys() {
+            let obs = self
+                .active
+                .get(id)
+                .map(|a| a.last_observation.clone())
+                .unwrap_or_else(|| vec![0.0; self.builder.size()]);
+            res.observations.insert(id.clone(), obs);
+            res.rewards.insert(id.clone(), 0.0);
+            res.terminations.insert(id.clone(), false);
+            res.truncations.insert(id.clone(), true);
+            res.infos.insert(
+                id.clone(),
+                AgentInfo {
+                    outcome: Some(Outcome::SimulatorLost),
+                    neighbours: Vec::new(),
+                },
+            );
+            self.tally.record_outcome(Outcome::SimulatorLost);
+            let _ = self.population.finish(id, Outcome::SimulatorLost);
+        }
+        self.active.clear();
+        self.lingering.clear();
+        self.running = false;
+        self.finish_episode_metrics();
+        res
+    }
+
+    fn finish_episode_metrics(&mut self) {
+        if self.tally.spawned == 0 {
+            return;
+        }
+        self.episodes += 1;
+        self.last_metrics = Some(EpisodeMetrics::from_tally(
+            self.episodes - 1,
+            self.seed,
+            self.episode_step,
+            &self.tally,
+            EfficiencyNorm::FixedSteps(self.rules.horizon),
+        ));
+        self.tally = EpisodeTally::default();
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<f64, EnvError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(EnvError::config(field, v, "must be a positive number"))
+    }
+}
+
+/// The synchronous environment: one [`SumoCore`] on its own current-thread tokio runtime.
+///
+/// ```no_run
+/// use std::collections::BTreeMap;
+/// use traco_sumo::env::api::ParallelEnv;
+/// use traco_sumo::env::sumo::{SumoEnv, SumoEnvConfig};
+/// let mut env = SumoEnv::new(SumoEnvConfig::for_net("sumo_nets/tollgate.net.xml")).unwrap();
+/// let (obs, _infos) = env.reset(0).unwrap();
+/// let actions: BTreeMap<_, _> = obs.keys().map(|id| (id.clone(), [1.0, 0.0])).collect();
+/// let step = env.step(&actions).unwrap();
+/// ```
+pub struct SumoEnv {
+    core: SumoCore,
+    runtime: tokio::runtime::Runtime,
+}
+
+impl std::fmt::Debug for SumoEnv {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.core.fmt(f)
+    }
+}
+
+impl SumoEnv {
+    /// Loads the scenario; SUMO starts at the first reset.
+    pub fn new(config: SumoEnvConfig) -> Result<SumoEnv, EnvError> {
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .map_err(|e| EnvError::Io {
+                path: "tokio runtime".into(),
+                source: e,
+            })?;
+        Ok(SumoEnv {
+            core: SumoCore::new(config)?,
+            runtime,
+        })
+    }
+
+    /// The async core.
+    pub fn core(&self) -> &SumoCore {
+        &self.core
+    }
+
+    /// Metrics of the last finished episode.
+    pub fn last_episode_metrics(&self) -> Option<&EpisodeMetrics> {
+        self.core.last_episode_metrics()
+    }
+
+    /// The pid of the SUMO process, while one runs.
+    pub fn sumo_pid(&self) -> Option<u32> {
+        self.core.sumo_pid()
+    }
+}
+
+impl ParallelEnv for SumoEnv {
+    type Error = EnvError;
+
+    fn observation_size(&self) -> usize {
+        self.core.observation_size()
+    }
+
+    fn reset(&mut self, seed: u64) -> Result<ResetOutput, EnvError> {
+        self.runtime.block_on(self.core.reset(seed))
+    }
+
+    fn step(&mut self, actions: &BTreeMap<AgentId, Action>) -> Result<StepResult, EnvError> {
+        self.runtime.block_on(self.core.step(actions))
+    }
+
+    fn agents(&self) -> Vec<AgentId> {
+        self.core.agents()
+    }
+}
