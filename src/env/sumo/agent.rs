@@ -106,10 +106,10 @@ impl Agent {
             .ok()
             .flatten()
             .unwrap_or_default();
-        let road_id = view
-            .get(vehicle::ROAD_ID)
-            .ok()
-            .flatten()
+        let road_id = world
+            .lanes
+            .get(&lane_id)
+            .map(|l| l.edge.clone())
             .unwrap_or_default();
         let lane_pos = view
             .get(vehicle::LANE_POSITION)

@@ -51,8 +51,10 @@ use control::Control;
 use spawn::{SpawnPoint, Spawner};
 use world::World;
 
-/// Vehicle variables subscribed for every agent.
-const AGENT_VARS: [u8; 9] = [
+/// Vehicle variables subscribed for every agent. Not the road id: subscribing to it in the
+/// message that adds and places the car (before its first step) makes SUMO 1.15 quit
+/// without a word; the edge is the lane's edge in the network instead.
+const AGENT_VARS: [u8; 8] = [
     vv::POSITION,
     vv::SPEED,
     vv::ANGLE,
@@ -60,7 +62,6 @@ const AGENT_VARS: [u8; 9] = [
     vv::LANE_INDEX,
     vv::LANE_POSITION,
     vv::LATERAL_LANE_POSITION,
-    vv::ROAD_ID,
     vv::LATERAL_SPEED,
 ];
 /// Speed mode 32: every safety check off (TRACI.md §4).

@@ -1,0 +1,59 @@
+//! The parallel-API conformance check on real SUMO, for the four scenarios and a generic net.
+
+use traco_sumo::env::api::ParallelEnv;
+use traco_sumo::env::conformance::{check_parallel_env, ConformanceConfig};
+use traco_sumo::env::sumo::{SumoEnv, SumoEnvConfig};
+
+fn check(net: &str, num_agents: Option<usize>, expected_size: usize) {
+    let mut config = SumoEnvConfig::for_net(net);
+    config.num_agents = num_agents;
+    let mut env = SumoEnv::new(config).unwrap();
+    assert_eq!(env.observation_size(), expected_size);
+    let report = check_parallel_env(
+        &mut env,
+        &ConformanceConfig {
+            seed: 3,
+            action_seed: 4,
+            max_steps: 60,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{net}: {e}"));
+    assert!(report.steps > 10, "{net}: {report:?}");
+    assert!(report.agents_seen >= num_agents.unwrap_or(1), "{net}: {report:?}");
+    eprintln!("{net}: {report:?}");
+}
+
+#[test]
+fn tollgate_conforms() {
+    check("sumo_nets/tollgate.net.xml", None, 156);
+}
+
+#[test]
+fn bottleneck_conforms() {
+    check("sumo_nets/bottleneck.net.xml", None, 96);
+}
+
+#[test]
+fn intersection_conforms() {
+    check("sumo_nets/intersection.net.xml", None, 91);
+}
+
+#[test]
+fn parking_conforms() {
+    check("sumo_nets/parking.net.xml", None, 91);
+}
+
+#[test]
+fn generic_grid_conforms() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = dir.path().join("grid.net.xml");
+    let status = std::process::Command::new("netgenerate")
+        .args(["--grid", "--grid.number", "3", "--grid.length", "80", "-L", "2"])
+        .args(["--default.lanewidth", "3.5", "--no-turnarounds", "true", "-o"])
+        .arg(&net)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    check(net.to_str().unwrap(), Some(6), 91);
+}
