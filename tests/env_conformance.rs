@@ -48,7 +48,7 @@ fn generic_grid_conforms() {
     let dir = tempfile::tempdir().unwrap();
     let net = dir.path().join("grid.net.xml");
     let status = std::process::Command::new("netgenerate")
-        .args(["--grid", "--grid.number", "3", "--grid.length", "80", "-L", "2"])
+        .args(["--grid", "--grid.number", "3", "--grid.length", "80", "--grid.attach-length", "60", "-L", "2"])
         .args(["--default.lanewidth", "3.5", "--no-turnarounds", "true", "-o"])
         .arg(&net)
         .stdout(std::process::Stdio::null())

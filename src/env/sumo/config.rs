@@ -51,9 +51,8 @@ pub struct SumoEnvConfig {
     /// A scenario config (TOML `ScenarioSpec`) that replaces the built-in one.
     #[serde(default)]
     pub scenario_config: Option<PathBuf>,
-    /// The additional file with the agents' `agent` vType; `None` = the net's sibling
-    /// `<stem>.add.xml` if it exists (otherwise the vType is created over TraCI-less
-    /// defaults: SUMO's default type with the scenario's sizes is *not* applied).
+    /// The additional file with the agents' vType; `None` = the net's sibling
+    /// `<stem>.add.xml`, or, if there is none, one written from the scenario's vehicle type.
     #[serde(default)]
     pub additional: Option<PathBuf>,
     /// Overrides the scenario's agent count (20 bottleneck, 40 tollgate, 10 parking, 30

@@ -99,7 +99,9 @@ pub struct SumoCore {
     finder: NeighbourFinder,
     population: Population,
     num_agents: usize,
-    additional: Option<String>,
+    additional: String,
+    /// Holds the generated additional file of a network that has none.
+    _generated_dir: Option<tempfile::TempDir>,
     client: Option<TraciClient>,
     batch: Batch,
     rng: ChaCha8Rng,
@@ -184,17 +186,27 @@ impl SumoCore {
             respawn: config.respawn,
         })?;
         let finder = NeighbourFinder::new(config.neighbour_radius)?;
+        let mut generated_dir = None;
         let additional = match &config.additional {
-            Some(p) => Some(p.display().to_string()),
+            Some(p) => p.display().to_string(),
             None => {
-                let name = config
-                    .net
-                    .file_name()
-                    .and_then(|n| n.to_str())
-                    .unwrap_or("");
+                let name = config.net.file_name().and_then(|n| n.to_str()).unwrap_or("");
                 let stem = name.trim_end_matches(".xml").trim_end_matches(".net");
                 let add = config.net.with_file_name(format!("{stem}.add.xml"));
-                add.exists().then(|| add.display().to_string())
+                if add.exists() {
+                    add.display().to_string()
+                } else {
+                    // A network without its additional file (any generic net): write the
+                    // agents' vType (and zone polygons) into a private folder.
+                    let dir = tempfile::tempdir().map_err(|e| EnvError::Io {
+                        path: std::env::temp_dir(),
+                        source: e,
+                    })?;
+                    sumo_files::write_additional(dir.path(), "agents", &scenario)?;
+                    let path = dir.path().join("agents.add.xml").display().to_string();
+                    generated_dir = Some(dir);
+                    path
+                }
             }
         };
         Ok(SumoCore {
@@ -217,6 +229,7 @@ impl SumoCore {
             population,
             num_agents,
             additional,
+            _generated_dir: generated_dir,
             client: None,
             batch: Batch::new(),
             rng: ChaCha8Rng::seed_from_u64(0),
@@ -286,9 +299,7 @@ impl SumoCore {
     /// SUMO's command line (without the binary and `--remote-port`).
     pub fn sumo_args(&self, seed: u64) -> Vec<String> {
         let mut args: Vec<String> = vec!["-n".into(), self.config.net.display().to_string()];
-        if let Some(add) = &self.additional {
-            args.extend(["-a".into(), add.clone()]);
-        }
+        args.extend(["-a".into(), self.additional.clone()]);
         args.extend([
             "--step-length".into(),
             self.scenario.step_length.to_string(),
