@@ -19,7 +19,10 @@ fn check(net: &str, num_agents: Option<usize>, expected_size: usize) {
     )
     .unwrap_or_else(|e| panic!("{net}: {e}"));
     assert!(report.steps > 10, "{net}: {report:?}");
-    assert!(report.agents_seen >= num_agents.unwrap_or(1), "{net}: {report:?}");
+    assert!(
+        report.agents_seen >= num_agents.unwrap_or(1),
+        "{net}: {report:?}"
+    );
     eprintln!("{net}: {report:?}");
 }
 
@@ -48,8 +51,24 @@ fn generic_grid_conforms() {
     let dir = tempfile::tempdir().unwrap();
     let net = dir.path().join("grid.net.xml");
     let status = std::process::Command::new("netgenerate")
-        .args(["--grid", "--grid.number", "3", "--grid.length", "80", "--grid.attach-length", "60", "-L", "2"])
-        .args(["--default.lanewidth", "3.5", "--no-turnarounds", "true", "-o"])
+        .args([
+            "--grid",
+            "--grid.number",
+            "3",
+            "--grid.length",
+            "80",
+            "--grid.attach-length",
+            "60",
+            "-L",
+            "2",
+        ])
+        .args([
+            "--default.lanewidth",
+            "3.5",
+            "--no-turnarounds",
+            "true",
+            "-o",
+        ])
         .arg(&net)
         .stdout(std::process::Stdio::null())
         .status()

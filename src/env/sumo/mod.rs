@@ -190,7 +190,11 @@ impl SumoCore {
         let additional = match &config.additional {
             Some(p) => p.display().to_string(),
             None => {
-                let name = config.net.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                let name = config
+                    .net
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .unwrap_or("");
                 let stem = name.trim_end_matches(".xml").trim_end_matches(".net");
                 let add = config.net.with_file_name(format!("{stem}.add.xml"));
                 if add.exists() {
@@ -289,6 +293,11 @@ impl SumoCore {
             .as_ref()
             .and_then(|c| c.process())
             .map(|p| p.pid())
+    }
+
+    /// Finished agents still standing in the scene.
+    pub fn num_lingering(&self) -> usize {
+        self.population.lingering().count()
     }
 
     /// The agent's SUMO state as last read (tests, debugging).
