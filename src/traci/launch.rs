@@ -204,8 +204,14 @@ impl SumoProcess {
     pub fn try_exit_status(&mut self) -> Option<ExitStatus> {
         self.child.try_wait().ok().flatten()
     }
-    /// The last lines SUMO wrote to stderr. If SUMO has exited, waits briefly for the rest.
+    /// The last lines SUMO wrote to stderr. Called when something went wrong: a SUMO that
+    /// closed its socket may still be shutting down, so wait (bounded) for it to exit, then
+    /// briefly for the rest of its output.
     pub fn stderr_tail(&mut self) -> String {
+        let deadline = std::time::Instant::now() + Duration::from_secs(1);
+        while self.try_exit_status().is_none() && std::time::Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
         let wait = if self.try_exit_status().is_some() {
             Duration::from_millis(500)
         } else {
