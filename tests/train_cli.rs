@@ -252,27 +252,66 @@ fn errors_are_clear() {
     assert_eq!(std::fs::read(&file).unwrap(), b"x");
 }
 
+/// A few iterations on a real SUMO scenario: small batches, few agents, short episodes.
+fn sumo_config(net: &str, algo: &str) -> String {
+    format!(
+        r#"
+[run]
+steps = 60
+checkpoint_every = 1
+plot_every = 1
+
+[env]
+net = "{net}"
+agents = 6
+horizon = 40
+
+[learn]
+algorithm = "{algo}"
+seed = 5
+
+[learn.ppo]
+train_batch = 96
+minibatch = 48
+epochs = 2
+
+[learn.network]
+hidden = [16, 16]
+"#
+    )
+}
+
 #[test]
-fn sumo_nets_resolve_their_scenario_and_say_the_env_is_missing() {
-    let tmp = tempfile::tempdir().unwrap();
-    let o = tmp.path().join("run");
-    let net = concat!(env!("CARGO_MANIFEST_DIR"), "/sumo_nets/tollgate.net.xml");
-    let err = fails(&[
-        "train",
-        "--net",
-        net,
-        "--algo",
-        "traco",
-        "--out",
-        o.to_str().unwrap(),
-    ]);
-    assert!(
-        err.contains("the SUMO environment is not built yet"),
-        "{err}"
+fn every_algorithm_trains_on_a_real_sumo_scenario_and_evaluates() {
+    let net = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/sumo_nets/intersection.net.xml"
     );
-    // The built-in configs/tollgate.toml was applied: CoPO's 40 agents.
-    assert!(err.contains("40 agents"), "{err}");
-    assert!(!o.exists());
+    let tmp = tempfile::tempdir().unwrap();
+    for algo in ["ippo", "mfpo", "copo", "traco", "traco-nocaf"] {
+        let dir = tmp.path().join(algo);
+        std::fs::create_dir_all(&dir).unwrap();
+        let cfg = write_config(&dir, &sumo_config(net, algo));
+        let out = dir.join("run");
+        ok(&["train", "--config", &cfg, "--out", out.to_str().unwrap()]);
+        let rows = progress_rows(&out);
+        assert!(rows.len() >= 2, "{algo}: {} progress rows", rows.len());
+        // env steps grow row by row and reach the requested 60 (SUMO really stepped).
+        let env_steps: Vec<u64> = rows.iter().map(|r| r[1].parse().unwrap()).collect();
+        assert!(
+            env_steps.windows(2).all(|w| w[0] < w[1]),
+            "{algo}: {env_steps:?}"
+        );
+        assert!(*env_steps.last().unwrap() >= 60, "{algo}: {env_steps:?}");
+        assert!(out.join("checkpoints/last.ckpt").is_file(), "{algo}");
+    }
+    // The last run evaluates with the deterministic policy on SUMO, and resumes.
+    let run = tmp.path().join("traco-nocaf/run");
+    let table = ok(&["eval", "--run", run.to_str().unwrap(), "--episodes", "1"]);
+    assert!(table.contains("success"), "{table}");
+    let before = progress_rows(&run).len();
+    ok(&["train", "--resume", run.to_str().unwrap(), "--steps", "120"]);
+    assert!(progress_rows(&run).len() > before);
 }
 
 #[test]

@@ -4,18 +4,17 @@
 //! [`EnvSpec`] says what to build; [`build_envs`] builds K of them as [`AnyEnv`], one enum
 //! over the concrete environments, so the CLI and the learner never name a concrete type.
 //!
-//! **Seam for the SUMO environment**: today [`EnvSource::Sumo`] resolves the scenario (so a
-//! missing or malformed net is reported as such) and then fails with
-//! [`FactoryError::SumoNotBuilt`]. When the SUMO-backed env lands, the integrator adds an
-//! `AnyEnv::Sumo(..)` variant (three match arms in the `ParallelEnv` impl below) and
-//! replaces the body of [`build_sumo`]; nothing else changes.
+//! [`EnvSource::Sumo`] builds [`SumoEnv`]s (one SUMO process each); [`EnvSource::Synthetic`]
+//! the synthetic test track, which exercises the training pipeline without SUMO.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, StepResult};
+use super::error::EnvError;
+use super::sumo::{SumoEnv, SumoEnvConfig};
 use super::synthetic::{SyntheticConfig, SyntheticError, SyntheticTrack};
-use crate::scenario::{Scenario, ScenarioError, ScenarioKind};
+use crate::scenario::{ScenarioError, ScenarioKind};
 
 /// The `--net` value that selects the synthetic test track instead of a SUMO network.
 pub const SYNTHETIC: &str = "synthetic";
@@ -94,17 +93,9 @@ pub struct EnvSpec {
 pub enum FactoryError {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// The SUMO-backed environment is not part of this build yet.
-    #[error(
-        "the SUMO environment is not built yet: scenario {scenario} ({net}) resolved with {agents} \
-         agents, but there is no SUMO-backed ParallelEnv to run it; use --net synthetic to \
-         exercise the training pipeline"
-    )]
-    SumoNotBuilt {
-        net: PathBuf,
-        scenario: String,
-        agents: usize,
-    },
+    /// The SUMO-backed environment could not be set up (scenario, config, spawn slots).
+    #[error(transparent)]
+    Sumo(#[from] EnvError),
     #[error("invalid environment setting: {0}")]
     Invalid(String),
 }
@@ -114,12 +105,16 @@ pub enum FactoryError {
 pub enum AnyEnvError {
     #[error(transparent)]
     Synthetic(#[from] SyntheticError),
+    #[error(transparent)]
+    Sumo(#[from] EnvError),
 }
 
 /// Any of the environments this build can run.
 #[derive(Debug)]
 pub enum AnyEnv {
     Synthetic(SyntheticTrack),
+    /// Boxed: the SUMO env carries its runtime, world and buffers.
+    Sumo(Box<SumoEnv>),
 }
 
 /// Builds `count` environments (the trainer steps them side by side).
@@ -151,20 +146,33 @@ fn build_synthetic(spec: &EnvSpec) -> Result<AnyEnv, FactoryError> {
     Ok(AnyEnv::Synthetic(SyntheticTrack::new(config)))
 }
 
-/// The SUMO arm of the seam: replace the final `Err` with the SUMO env's constructor.
+/// `count` SUMO-backed environments (each its own SUMO process), SUMO seeded `seed + k`.
 fn build_sumo(
     spec: &EnvSpec,
     net: &Path,
     scenario: Option<&Path>,
-    _count: usize,
+    count: usize,
 ) -> Result<Vec<AnyEnv>, FactoryError> {
-    let s = Scenario::load(net, scenario)?;
-    let agents = spec.agents.unwrap_or(s.agents);
-    Err(FactoryError::SumoNotBuilt {
-        net: net.to_path_buf(),
-        scenario: s.kind.name().to_string(),
-        agents,
-    })
+    let horizon = spec
+        .horizon
+        .map(|h| {
+            u32::try_from(h)
+                .map_err(|_| FactoryError::Invalid(format!("env.horizon {h} is too large")))
+        })
+        .transpose()?;
+    (0..count)
+        .map(|k| {
+            let config = SumoEnvConfig {
+                net: net.to_path_buf(),
+                scenario_config: scenario.map(Path::to_path_buf),
+                num_agents: spec.agents,
+                horizon,
+                sumo_seed: spec.seed.wrapping_add(k as u64),
+                ..SumoEnvConfig::default()
+            };
+            Ok(AnyEnv::Sumo(Box::new(SumoEnv::new(config)?)))
+        })
+        .collect()
 }
 
 impl ParallelEnv for AnyEnv {
@@ -173,6 +181,7 @@ impl ParallelEnv for AnyEnv {
     fn observation_size(&self) -> usize {
         match self {
             AnyEnv::Synthetic(e) => e.observation_size(),
+            AnyEnv::Sumo(e) => e.observation_size(),
         }
     }
 
@@ -182,18 +191,21 @@ impl ParallelEnv for AnyEnv {
     ) -> Result<(BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>), Self::Error> {
         match self {
             AnyEnv::Synthetic(e) => Ok(e.reset(seed)?),
+            AnyEnv::Sumo(e) => Ok(e.reset(seed)?),
         }
     }
 
     fn step(&mut self, actions: &BTreeMap<AgentId, Action>) -> Result<StepResult, Self::Error> {
         match self {
             AnyEnv::Synthetic(e) => Ok(e.step(actions)?),
+            AnyEnv::Sumo(e) => Ok(e.step(actions)?),
         }
     }
 
     fn agents(&self) -> Vec<AgentId> {
         match self {
             AnyEnv::Synthetic(e) => e.agents(),
+            AnyEnv::Sumo(e) => e.agents(),
         }
     }
 }

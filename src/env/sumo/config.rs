@@ -59,6 +59,10 @@ pub struct SumoEnvConfig {
     /// intersection).
     #[serde(default)]
     pub num_agents: Option<usize>,
+    /// Overrides the scenario's episode horizon in steps (1000 in the reference); respawns
+    /// stop at the horizon.
+    #[serde(default)]
+    pub horizon: Option<u32>,
     /// Default seed of SUMO's own RNG (`--seed`); `reset(seed)` draws the spawns from `seed`.
     #[serde(default)]
     pub sumo_seed: u64,

@@ -140,7 +140,17 @@ impl std::fmt::Debug for SumoCore {
 impl SumoCore {
     /// Loads the scenario and prepares everything; SUMO starts at the first reset.
     pub fn new(config: SumoEnvConfig) -> Result<SumoCore, EnvError> {
-        let scenario = Scenario::load(&config.net, config.scenario_config.as_deref())?;
+        let mut scenario = Scenario::load(&config.net, config.scenario_config.as_deref())?;
+        if let Some(horizon) = config.horizon {
+            if horizon < 2 {
+                return Err(EnvError::InvalidConfig {
+                    field: "horizon",
+                    value: horizon.to_string(),
+                    reason: "an episode needs at least 2 steps",
+                });
+            }
+            scenario.horizon = horizon;
+        }
         let num_agents = config.num_agents.unwrap_or(scenario.agents);
         if num_agents == 0 || num_agents > scenario.slot_count() {
             return Err(EnvError::NotEnoughSpawnSlots {
