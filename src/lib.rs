@@ -2,11 +2,13 @@
 //!
 //! Data flows one way: SUMO -> [`traci`] -> [`env`] -> [`learn`] -> checkpoints and logs.
 //! [`scenario`] generates and describes the networks the environment runs on; [`fcd`]
-//! reads and summarises the FCD traces SUMO writes.
+//! reads and summarises the FCD traces SUMO writes; [`gui`] provides the X display sumo-gui
+//! needs (a virtual one on machines without a screen).
 
 pub mod bench;
 pub mod env;
 pub mod fcd;
+pub mod gui;
 pub mod learn;
 pub mod scenario;
 pub mod traci;

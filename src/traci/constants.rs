@@ -326,6 +326,7 @@ variable_ids! {
     /// GUI variables (get 0xac, set 0xcc); the object id is a view id such as "View #0".
     gui_var {
         ZOOM = 0xa0,
+        OFFSET = 0xa1,
         SCREENSHOT = 0xa5,
         TRACK_VEHICLE = 0xa6,
         HAS_VIEW = 0xa7,

@@ -6,6 +6,7 @@
 
 use super::error::TraciError;
 use std::collections::VecDeque;
+use std::ffi::OsString;
 use std::io::{BufRead, BufReader};
 use std::net::{Ipv4Addr, SocketAddr, TcpListener};
 use std::path::{Path, PathBuf};
@@ -23,7 +24,9 @@ const STDERR_LINES: usize = 40;
 pub struct LaunchOptions {
     /// The binary; `None` means `$SUMO_BINARY`, else `sumo` (or `sumo-gui` if [`gui`](Self::gui)).
     pub binary: Option<PathBuf>,
-    /// Start `sumo-gui` (with `--start --quit-on-end`) instead of `sumo`.
+    /// Start `sumo-gui` (with `--start --quit-on-end`) instead of `sumo`. sumo-gui needs an X
+    /// display: set `DISPLAY` in [`env`](Self::env), e.g. from a
+    /// [`VirtualDisplay`](crate::gui::VirtualDisplay).
     pub gui: bool,
     /// SUMO's arguments, e.g. `["-n", "net.xml", "-r", "routes.xml", "--step-length", "0.1"]`.
     /// `--remote-port` is added by the launcher.
@@ -34,6 +37,9 @@ pub struct LaunchOptions {
     pub connect_interval: Duration,
     /// Bound on one request/reply round trip once connected.
     pub read_timeout: Duration,
+    /// Environment variables set for the SUMO child only (e.g. `DISPLAY` for sumo-gui), on top
+    /// of this process's environment.
+    pub env: Vec<(OsString, OsString)>,
 }
 
 impl Default for LaunchOptions {
@@ -45,6 +51,7 @@ impl Default for LaunchOptions {
             connect_attempts: 400,
             connect_interval: Duration::from_millis(25),
             read_timeout: super::connection::DEFAULT_READ_TIMEOUT,
+            env: Vec::new(),
         }
     }
 }
@@ -56,6 +63,13 @@ impl LaunchOptions {
             args: args.into_iter().map(Into::into).collect(),
             ..Self::default()
         }
+    }
+
+    /// Sets an environment variable for the SUMO child only:
+    /// `options.env("DISPLAY", display.name())`.
+    pub fn env(mut self, key: impl Into<OsString>, value: impl Into<OsString>) -> Self {
+        self.env.push((key.into(), value.into()));
+        self
     }
 
     /// The binary that will be started: the setting, `$SUMO_BINARY`, or `sumo`/`sumo-gui`.
@@ -72,22 +86,26 @@ impl LaunchOptions {
 
 /// Finds `binary` as a path or on `PATH`.
 pub fn find_binary(binary: &Path) -> Result<PathBuf, TraciError> {
-    let not_found = |detail: String| TraciError::SumoNotFound {
+    find_executable(binary).map_err(|detail| TraciError::SumoNotFound {
         binary: binary.display().to_string(),
-        detail,
-    };
+        detail: detail.to_owned(),
+    })
+}
+
+/// Finds `binary` as a path (if it has a directory part) or on `PATH`; the error says which.
+pub(crate) fn find_executable(binary: &Path) -> Result<PathBuf, &'static str> {
     if binary.components().count() > 1 {
         return if binary.is_file() {
             Ok(binary.to_path_buf())
         } else {
-            Err(not_found("no such file".into()))
+            Err("no such file")
         };
     }
     let path = std::env::var_os("PATH").unwrap_or_default();
     std::env::split_paths(&path)
         .map(|dir| dir.join(binary))
         .find(|p| p.is_file())
-        .ok_or_else(|| not_found("not on PATH".into()))
+        .ok_or("not on PATH")
 }
 
 /// A free TCP port on 127.0.0.1 (bound and released; SUMO binds it right after).
@@ -144,6 +162,7 @@ impl SumoProcess {
         let port = free_loopback_port().map_err(|e| launch_error(format!("no free port: {e}")))?;
         let mut command = Command::new(&binary);
         command
+            .envs(options.env.iter().map(|(k, v)| (k, v)))
             .args(&options.args)
             .arg("--remote-port")
             .arg(port.to_string());
