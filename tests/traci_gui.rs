@@ -257,27 +257,19 @@ fn wait_for(child: &mut Reaped, limit: Duration) -> Option<ExitStatus> {
     None
 }
 
-/// Opens `sumo_nets/<name>.sumocfg` in sumo-gui as a user would (no TraCI), with a gui-settings
-/// file that takes a snapshot at time 0, runs to t = 1 s and quits; returns the snapshot.
+fn scenario_config(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("sumo_nets/{name}.sumocfg"))
+}
+
+/// Opens `sumo_nets/<name>.sumocfg` in sumo-gui twice: as a user would (no TraCI, run to 1 s and
+/// quit: exit status 0, no error), and as our TraCI server, taking a screenshot at the first step;
+/// returns the screenshot.
 fn open_scenario_in_sumo_gui(name: &str) -> RgbImage {
     let display = VirtualDisplay::start().expect("Xvfb starts");
     let dir = tempfile::tempdir().unwrap();
-    let shot = dir.path().join(format!("{name}.png"));
-    let settings = dir.path().join("settings.xml");
-    std::fs::write(
-        &settings,
-        format!(
-            "<viewsettings>\n    <snapshot file=\"{}\" time=\"0\"/>\n</viewsettings>\n",
-            shot.display()
-        ),
-    )
-    .unwrap();
-    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("sumo_nets/{name}.sumocfg"));
     let child = Command::new("sumo-gui")
         .arg("-c")
-        .arg(&cfg)
-        .arg("-g")
-        .arg(&settings)
+        .arg(scenario_config(name))
         .args(["-S", "-Q", "--end", "1", "--window-size", WINDOW_SIZE])
         .env("DISPLAY", display.name())
         .env("HOME", dir.path())
@@ -294,9 +286,43 @@ fn open_scenario_in_sumo_gui(name: &str) -> RgbImage {
     }
     assert!(status.success(), "sumo-gui on {name}: {status}\n{stderr}");
     assert!(!stderr.contains("Error"), "sumo-gui on {name}:\n{stderr}");
+
+    // A gui-settings <snapshot time="0"/> would be simpler, but on a loaded machine sumo-gui
+    // can take it before its window has a size (a 1x1 black PNG). A TraCI screenshot with an
+    // explicit size does not depend on the window.
+    let shot = dir.path().join(format!("{name}.png"));
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let mut options = LaunchOptions::new([
+            "-c".to_owned(),
+            scenario_config(name).display().to_string(),
+            "--window-size".to_owned(),
+            WINDOW_SIZE.to_owned(),
+        ]);
+        options.gui = true;
+        options.binary = Some(PathBuf::from("sumo-gui"));
+        let options = options
+            .env("DISPLAY", display.name())
+            .env("HOME", dir.path());
+        let mut client = TraciClient::launch(&options)
+            .await
+            .expect("sumo-gui launches");
+        client
+            .gui_screenshot(DEFAULT_VIEW, &shot.display().to_string(), 800, 600)
+            .await
+            .unwrap();
+        client.simulation_step().await.unwrap();
+        let stderr = client.stderr_tail();
+        assert!(!stderr.contains("Error"), "sumo-gui on {name}:\n{stderr}");
+        client.close().await.unwrap();
+    });
     let picture = load_png(&shot);
     // The whole net is in view at start: black roads on the white background.
     let what = describe(&picture);
+    assert_eq!((picture.width(), picture.height()), (800, 600), "{name}");
     assert!(share(&picture, LANE) > 0.03, "{name}: no road: {what}");
     assert!(
         share(&picture, BACKGROUND) > 0.2,
