@@ -71,8 +71,6 @@ fn describe(picture: &RgbImage) -> String {
 fn gui_options(sc: &Scenario, display: &VirtualDisplay, home: &Path) -> LaunchOptions {
     let mut options = sc.options(&["--window-size", WINDOW_SIZE]);
     options.gui = true;
-    // Not $SUMO_BINARY: that may name plain sumo.
-    options.binary = Some(PathBuf::from("sumo-gui"));
     options
         .env("DISPLAY", display.name())
         .env("HOME", home.as_os_str())
@@ -303,7 +301,6 @@ fn open_scenario_in_sumo_gui(name: &str) -> RgbImage {
             WINDOW_SIZE.to_owned(),
         ]);
         options.gui = true;
-        options.binary = Some(PathBuf::from("sumo-gui"));
         let options = options
             .env("DISPLAY", display.name())
             .env("HOME", dir.path());

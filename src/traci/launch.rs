@@ -16,13 +16,17 @@ use std::time::Duration;
 
 /// Environment variable naming the SUMO binary (overridden by [`LaunchOptions::binary`]).
 pub const SUMO_BINARY_ENV: &str = "SUMO_BINARY";
+/// Environment variable naming the sumo-gui binary, used when [`LaunchOptions::gui`] is set
+/// (a separate variable: `$SUMO_BINARY` usually names plain `sumo`, which has no GUI options).
+pub const SUMO_GUI_BINARY_ENV: &str = "SUMO_GUI_BINARY";
 /// Lines of SUMO's stderr kept for error messages.
 const STDERR_LINES: usize = 40;
 
 /// How to start SUMO.
 #[derive(Debug, Clone)]
 pub struct LaunchOptions {
-    /// The binary; `None` means `$SUMO_BINARY`, else `sumo` (or `sumo-gui` if [`gui`](Self::gui)).
+    /// The binary; `None` means `$SUMO_BINARY`, else `sumo` (with [`gui`](Self::gui):
+    /// `$SUMO_GUI_BINARY`, else `sumo-gui`).
     pub binary: Option<PathBuf>,
     /// Start `sumo-gui` (with `--start --quit-on-end`) instead of `sumo`. sumo-gui needs an X
     /// display: set `DISPLAY` in [`env`](Self::env), e.g. from a
@@ -72,14 +76,20 @@ impl LaunchOptions {
         self
     }
 
-    /// The binary that will be started: the setting, `$SUMO_BINARY`, or `sumo`/`sumo-gui`.
+    /// The binary that will be started: the setting, else `$SUMO_BINARY` or `sumo`
+    /// (`$SUMO_GUI_BINARY` or `sumo-gui` with [`gui`](Self::gui)).
     pub fn resolved_binary(&self) -> PathBuf {
         if let Some(b) = &self.binary {
             return b.clone();
         }
-        match std::env::var_os(SUMO_BINARY_ENV) {
+        let (variable, default) = if self.gui {
+            (SUMO_GUI_BINARY_ENV, "sumo-gui")
+        } else {
+            (SUMO_BINARY_ENV, "sumo")
+        };
+        match std::env::var_os(variable) {
             Some(b) if !b.is_empty() => PathBuf::from(b),
-            _ => PathBuf::from(if self.gui { "sumo-gui" } else { "sumo" }),
+            _ => PathBuf::from(default),
         }
     }
 }
