@@ -6,6 +6,7 @@
 
 use super::error::TraciError;
 use std::collections::VecDeque;
+use std::ffi::OsString;
 use std::io::{BufRead, BufReader};
 use std::net::{Ipv4Addr, SocketAddr, TcpListener};
 use std::path::{Path, PathBuf};
@@ -15,15 +16,21 @@ use std::time::Duration;
 
 /// Environment variable naming the SUMO binary (overridden by [`LaunchOptions::binary`]).
 pub const SUMO_BINARY_ENV: &str = "SUMO_BINARY";
+/// Environment variable naming the sumo-gui binary, used when [`LaunchOptions::gui`] is set
+/// (a separate variable: `$SUMO_BINARY` usually names plain `sumo`, which has no GUI options).
+pub const SUMO_GUI_BINARY_ENV: &str = "SUMO_GUI_BINARY";
 /// Lines of SUMO's stderr kept for error messages.
 const STDERR_LINES: usize = 40;
 
 /// How to start SUMO.
 #[derive(Debug, Clone)]
 pub struct LaunchOptions {
-    /// The binary; `None` means `$SUMO_BINARY`, else `sumo` (or `sumo-gui` if [`gui`](Self::gui)).
+    /// The binary; `None` means `$SUMO_BINARY`, else `sumo` (with [`gui`](Self::gui):
+    /// `$SUMO_GUI_BINARY`, else `sumo-gui`).
     pub binary: Option<PathBuf>,
-    /// Start `sumo-gui` (with `--start --quit-on-end`) instead of `sumo`.
+    /// Start `sumo-gui` (with `--start --quit-on-end`) instead of `sumo`. sumo-gui needs an X
+    /// display: set `DISPLAY` in [`env`](Self::env), e.g. from a
+    /// [`VirtualDisplay`](crate::gui::VirtualDisplay).
     pub gui: bool,
     /// SUMO's arguments, e.g. `["-n", "net.xml", "-r", "routes.xml", "--step-length", "0.1"]`.
     /// `--remote-port` is added by the launcher.
@@ -34,6 +41,9 @@ pub struct LaunchOptions {
     pub connect_interval: Duration,
     /// Bound on one request/reply round trip once connected.
     pub read_timeout: Duration,
+    /// Environment variables set for the SUMO child only (e.g. `DISPLAY` for sumo-gui), on top
+    /// of this process's environment.
+    pub env: Vec<(OsString, OsString)>,
 }
 
 impl Default for LaunchOptions {
@@ -45,6 +55,7 @@ impl Default for LaunchOptions {
             connect_attempts: 400,
             connect_interval: Duration::from_millis(25),
             read_timeout: super::connection::DEFAULT_READ_TIMEOUT,
+            env: Vec::new(),
         }
     }
 }
@@ -58,36 +69,53 @@ impl LaunchOptions {
         }
     }
 
-    /// The binary that will be started: the setting, `$SUMO_BINARY`, or `sumo`/`sumo-gui`.
+    /// Sets an environment variable for the SUMO child only:
+    /// `options.env("DISPLAY", display.name())`.
+    pub fn env(mut self, key: impl Into<OsString>, value: impl Into<OsString>) -> Self {
+        self.env.push((key.into(), value.into()));
+        self
+    }
+
+    /// The binary that will be started: the setting, else `$SUMO_BINARY` or `sumo`
+    /// (`$SUMO_GUI_BINARY` or `sumo-gui` with [`gui`](Self::gui)).
     pub fn resolved_binary(&self) -> PathBuf {
         if let Some(b) = &self.binary {
             return b.clone();
         }
-        match std::env::var_os(SUMO_BINARY_ENV) {
+        let (variable, default) = if self.gui {
+            (SUMO_GUI_BINARY_ENV, "sumo-gui")
+        } else {
+            (SUMO_BINARY_ENV, "sumo")
+        };
+        match std::env::var_os(variable) {
             Some(b) if !b.is_empty() => PathBuf::from(b),
-            _ => PathBuf::from(if self.gui { "sumo-gui" } else { "sumo" }),
+            _ => PathBuf::from(default),
         }
     }
 }
 
 /// Finds `binary` as a path or on `PATH`.
 pub fn find_binary(binary: &Path) -> Result<PathBuf, TraciError> {
-    let not_found = |detail: String| TraciError::SumoNotFound {
+    find_executable(binary).map_err(|detail| TraciError::SumoNotFound {
         binary: binary.display().to_string(),
-        detail,
-    };
+        detail: detail.to_owned(),
+    })
+}
+
+/// Finds `binary` as a path (if it has a directory part) or on `PATH`; the error says which.
+pub(crate) fn find_executable(binary: &Path) -> Result<PathBuf, &'static str> {
     if binary.components().count() > 1 {
         return if binary.is_file() {
             Ok(binary.to_path_buf())
         } else {
-            Err(not_found("no such file".into()))
+            Err("no such file")
         };
     }
     let path = std::env::var_os("PATH").unwrap_or_default();
     std::env::split_paths(&path)
         .map(|dir| dir.join(binary))
         .find(|p| p.is_file())
-        .ok_or_else(|| not_found("not on PATH".into()))
+        .ok_or("not on PATH")
 }
 
 /// A free TCP port on 127.0.0.1 (bound and released; SUMO binds it right after).
@@ -144,6 +172,7 @@ impl SumoProcess {
         let port = free_loopback_port().map_err(|e| launch_error(format!("no free port: {e}")))?;
         let mut command = Command::new(&binary);
         command
+            .envs(options.env.iter().map(|(k, v)| (k, v)))
             .args(&options.args)
             .arg("--remote-port")
             .arg(port.to_string());
