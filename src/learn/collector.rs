@@ -23,6 +23,57 @@ use super::policy::clip_action;
 use super::{ActMode, LearnError, Learner};
 use crate::env::api::{Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv};
 
+/// Hooks into [`RolloutCollector::run_episodes_observed`]: what a replay or an export
+/// needs to see (decisions with their context, outcomes) and do (per-episode SUMO
+/// options, per-step commands) without a second pass over the environment. Every method
+/// has a no-op default. An error stops the run; it is returned as [`LearnError::Env`].
+pub trait EpisodeObserver<E> {
+    /// Before the reset of episode `episode` (counted from 0), which uses `seed`.
+    fn before_reset(&mut self, _env: &mut E, _episode: u64, _seed: u64) -> ObserverResult {
+        Ok(())
+    }
+    /// After the reset: the agents of the first step.
+    fn episode_started(&mut self, _env: &mut E, _agents: &[AgentId]) -> ObserverResult {
+        Ok(())
+    }
+    /// After the learner decided and before the env steps: `decisions[i]` is for
+    /// `acting[i]` (its context carries e.g. TraCo's order z). Commands queued on the env
+    /// here travel with this step.
+    fn before_step(
+        &mut self,
+        _env: &mut E,
+        _acting: &[AgentId],
+        _decisions: &[super::Decision],
+    ) -> ObserverResult {
+        Ok(())
+    }
+    /// After the step.
+    fn after_step(&mut self, _env: &mut E, _step: &ObservedStep<'_>) -> ObserverResult {
+        Ok(())
+    }
+}
+
+/// What an [`EpisodeObserver`] may fail with.
+pub type ObserverResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
+/// One step as an [`EpisodeObserver`] sees it.
+#[derive(Debug)]
+pub struct ObservedStep<'a> {
+    /// The episode (counted from 0) and its seed.
+    pub episode: u64,
+    pub seed: u64,
+    /// Steps of this episode including this one (the first step is 1).
+    pub episode_step: u64,
+    /// The agents that finished in this step, with their outcomes.
+    pub finished: &'a [(AgentId, Outcome)],
+    /// Agents that appeared in this step (respawns; they act from the next step).
+    pub born: &'a [AgentId],
+    /// The agents alive after the step.
+    pub alive: &'a BTreeSet<AgentId>,
+    /// True when this step ended the episode.
+    pub episode_done: bool,
+}
+
 /// Counters and position of a collector (saved in checkpoints).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct CollectorCounters {
@@ -84,6 +135,7 @@ impl RolloutCollector {
                 rng,
                 Some(&mut rollout),
                 &mut finished,
+                None,
             )?;
             rollout.env_steps += 1;
         }
@@ -118,17 +170,43 @@ impl RolloutCollector {
         self.open.clear();
         let mut finished = Vec::new();
         while finished.len() < episodes {
-            self.step(env, learner, mode, rng, None, &mut finished)?;
+            self.step(env, learner, mode, rng, None, &mut finished, None)?;
         }
         Ok(finished)
     }
 
-    fn start_episode<E: ParallelEnv>(
+    /// [`run_episodes`](Self::run_episodes) with an [`EpisodeObserver`] called around every
+    /// reset and step (replay, FCD export).
+    pub fn run_episodes_observed<E: ParallelEnv>(
         &mut self,
         env: &mut E,
         learner: &mut dyn Learner,
+        episodes: usize,
+        mode: ActMode,
+        rng: &mut ChaCha8Rng,
+        observer: &mut dyn EpisodeObserver<E>,
+    ) -> Result<Vec<EpisodeMetrics>, LearnError> {
+        self.in_episode = false;
+        self.open.clear();
+        let mut finished = Vec::new();
+        while finished.len() < episodes {
+            self.step(env, learner, mode, rng, None, &mut finished, Some(observer))?;
+        }
+        Ok(finished)
+    }
+
+    fn start_episode<'o, E: ParallelEnv>(
+        &mut self,
+        env: &mut E,
+        learner: &mut dyn Learner,
+        observer: Option<&mut (dyn EpisodeObserver<E> + 'o)>,
     ) -> Result<(), LearnError> {
         let seed = self.seed.wrapping_add(self.counters.episodes_started);
+        let mut observer = observer;
+        if let Some(o) = observer.as_deref_mut() {
+            o.before_reset(env, self.counters.episodes_started, seed)
+                .map_err(LearnError::Env)?;
+        }
         let (obs, infos) = env.reset(seed).map_err(|e| LearnError::Env(Box::new(e)))?;
         if obs.is_empty() {
             return Err(LearnError::EnvContract(format!(
@@ -152,6 +230,10 @@ impl RolloutCollector {
             ..Default::default()
         };
         self.in_episode = true;
+        if let Some(o) = observer {
+            let agents: Vec<AgentId> = self.seen.iter().cloned().collect();
+            o.episode_started(env, &agents).map_err(LearnError::Env)?;
+        }
         Ok(())
     }
 
@@ -204,7 +286,8 @@ impl RolloutCollector {
     }
 
     /// One environment step; returns the agent-steps taken.
-    fn step<E: ParallelEnv>(
+    #[allow(clippy::too_many_arguments)]
+    fn step<'o, E: ParallelEnv>(
         &mut self,
         env: &mut E,
         learner: &mut dyn Learner,
@@ -212,9 +295,10 @@ impl RolloutCollector {
         rng: &mut ChaCha8Rng,
         mut record: Option<&mut Rollout>,
         finished_episodes: &mut Vec<EpisodeMetrics>,
+        mut observer: Option<&mut (dyn EpisodeObserver<E> + 'o)>,
     ) -> Result<usize, LearnError> {
         if !self.in_episode {
-            self.start_episode(env, learner)?;
+            self.start_episode(env, learner, observer.as_deref_mut())?;
         }
         let acting = env.agents();
         let views = acting
@@ -238,6 +322,10 @@ impl RolloutCollector {
             .zip(&decisions)
             .map(|(id, d)| (id.clone(), clip_action(d.raw_action)))
             .collect();
+        if let Some(o) = observer.as_deref_mut() {
+            o.before_step(env, &acting, &decisions)
+                .map_err(LearnError::Env)?;
+        }
         let result = env
             .step(&actions)
             .map_err(|e| LearnError::Env(Box::new(e)))?;
@@ -309,6 +397,7 @@ impl RolloutCollector {
             .collect();
         let mut final_states =
             self.states_of(&truncated_only, &alive, &result.observations, &result.infos)?;
+        let mut outcomes = Vec::with_capacity(done.len());
         for id in done {
             let outcome = result
                 .infos
@@ -319,6 +408,7 @@ impl RolloutCollector {
                     LearnError::EnvContract(format!("agent {id} terminated without an outcome"))
                 })?;
             self.episode.record_outcome(outcome);
+            outcomes.push((id.clone(), outcome));
             let end = match final_states.remove(id) {
                 Some(s) => TrajectoryEnd::Truncated(s),
                 None => TrajectoryEnd::Terminated,
@@ -334,15 +424,29 @@ impl RolloutCollector {
             learner.agent_finished(id);
             self.last_actions.remove(id);
         }
+        let mut born = Vec::new();
         for id in &alive {
             if self.seen.insert(id.clone()) {
                 self.episode.spawned += 1;
+                born.push(id.clone());
             }
         }
         self.live = self.states_of(&alive, &alive, &result.observations, &result.infos)?;
         self.episode.length += 1;
         self.counters.env_steps += 1;
         self.counters.agent_steps += acting.len() as u64;
+        if let Some(o) = observer {
+            let step = ObservedStep {
+                episode: self.counters.episodes_started - 1,
+                seed: self.episode.seed,
+                episode_step: self.episode.length as u64,
+                finished: &outcomes,
+                born: &born,
+                alive: &alive,
+                episode_done: alive.is_empty(),
+            };
+            o.after_step(env, &step).map_err(LearnError::Env)?;
+        }
         if alive.is_empty() {
             self.in_episode = false;
             self.counters.episodes_finished += 1;

@@ -148,7 +148,12 @@ impl SumoProcess {
             .arg("--remote-port")
             .arg(port.to_string());
         if options.gui {
-            command.args(["--start", "--quit-on-end"]);
+            // SUMO refuses an option given twice: add only what the caller did not.
+            for flag in ["--start", "--quit-on-end"] {
+                if !options.args.iter().any(|a| a == flag) {
+                    command.arg(flag);
+                }
+            }
         }
         command
             .stdin(Stdio::null())

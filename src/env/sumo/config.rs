@@ -70,8 +70,14 @@ pub struct SumoEnvConfig {
     #[serde(default)]
     pub sumo_binary: Option<PathBuf>,
     /// Extra SUMO arguments appended to the fixed ones (e.g. `["--fcd-output", "f.xml"]`).
+    /// They are the same for every episode: a reset that reuses the process (TraCI `load`)
+    /// restarts an output file named here; see [`SumoCore::set_episode_args`](super::SumoCore::set_episode_args).
     #[serde(default)]
     pub extra_sumo_args: Vec<String>,
+    /// Run `sumo-gui` instead of `sumo` (with `--start --quit-on-end`; the binary is
+    /// `sumo_binary`, else `$SUMO_BINARY`, else `sumo-gui`). Needs an X display.
+    #[serde(default)]
+    pub gui: bool,
     /// Neighbourhood radius reported in the infos, metres.
     #[serde(default = "default_radius")]
     pub neighbour_radius: f64,

@@ -42,8 +42,8 @@ use crate::env::EnvError;
 use crate::scenario::{sumo_files, Scenario};
 use crate::traci::constants::vehicle_var as vv;
 use crate::traci::{
-    simulation, Batch, Domain, LaunchOptions, MoveToXY, RemoveReason, TraciClient, TraciError,
-    VehicleSpec,
+    simulation, Batch, Color, Domain, LaunchOptions, MoveToXY, RemoveReason, TraciClient,
+    TraciError, VehicleSpec,
 };
 
 use agent::Agent;
@@ -83,6 +83,28 @@ pub struct StepTimings {
     pub rest: Duration,
 }
 
+/// A command a caller adds to the next step's message (replay: colours, the GUI view).
+///
+/// Queued with [`SumoCore::queue_command`]; it travels in the same message as the step's
+/// setters and `simulationStep` (after the adds of newborn agents, so a newborn can be
+/// coloured in the step it enters SUMO): no extra round trip. Commands naming an agent
+/// that is no longer in SUMO are dropped. Their replies are not checked (a GUI command on
+/// plain `sumo` fails without harm).
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepCommand {
+    /// `vehicle.setColor` of an agent's car.
+    SetColor { agent: AgentId, color: Color },
+    /// `gui.trackVehicle`: the view follows the agent's car (`None`: stop tracking).
+    TrackVehicle { view: String, agent: Option<AgentId> },
+    /// `gui.screenshot` of a view, written by SUMO at the end of the step.
+    Screenshot {
+        view: String,
+        path: String,
+        width: i32,
+        height: i32,
+    },
+}
+
 /// The async environment core: one SUMO process, one episode at a time.
 pub struct SumoCore {
     config: SumoEnvConfig,
@@ -113,6 +135,10 @@ pub struct SumoCore {
     to_remove: Vec<AgentId>,
     /// Vehicles to stop (speed 0) in the next message.
     to_stop: Vec<AgentId>,
+    /// Caller commands for the next message.
+    queued: Vec<StepCommand>,
+    /// SUMO arguments of the next resets, after `extra_sumo_args`.
+    episode_args: Vec<String>,
     collisions: HashSet<String>,
     episode_step: u64,
     running: bool,
@@ -251,6 +277,8 @@ impl SumoCore {
             lingering: BTreeMap::new(),
             to_remove: Vec::new(),
             to_stop: Vec::new(),
+            queued: Vec::new(),
+            episode_args: Vec::new(),
             collisions: HashSet::new(),
             episode_step: 0,
             running: false,
@@ -340,8 +368,41 @@ impl SumoCore {
             "--xml-validation".into(),
             "never".into(),
         ]);
+        if self.config.gui {
+            // Here too (not only at launch): a TraCI `load` takes the whole command line.
+            args.extend(["--start".into(), "--quit-on-end".into()]);
+        }
         args.extend(self.config.extra_sumo_args.iter().cloned());
+        args.extend(self.episode_args.iter().cloned());
         args
+    }
+
+    /// SUMO arguments for the following resets, appended after `extra_sumo_args` (replacing
+    /// the previous ones). Because a reset may reuse the process with TraCI `load`, which
+    /// restarts every output file, per-episode outputs need per-episode names: e.g.
+    /// `["--fcd-output", "episode-3.fcd.xml"]` before the reset of episode 3. An option must
+    /// not appear in both lists (SUMO refuses an option given twice).
+    pub fn set_episode_args(&mut self, args: Vec<String>) {
+        self.episode_args = args;
+    }
+
+    /// Queues a command for the next step's message (see [`StepCommand`]).
+    pub fn queue_command(&mut self, command: StepCommand) {
+        self.queued.push(command);
+    }
+
+    /// Ends the simulation with TraCI `close` and waits (bounded) for SUMO to exit, so
+    /// SUMO finishes its output files (an FCD trace gets its closing tag). The next reset
+    /// starts a new SUMO.
+    pub async fn close(&mut self) -> Result<(), EnvError> {
+        self.running = false;
+        self.active.clear();
+        self.lingering.clear();
+        self.queued.clear();
+        match self.client.take() {
+            Some(client) => Ok(client.close().await?),
+            None => Ok(()),
+        }
     }
 
     async fn ensure_sumo(&mut self, seed: u64) -> Result<(), EnvError> {
@@ -361,6 +422,7 @@ impl SumoCore {
         }
         let mut options = LaunchOptions::new(args);
         options.binary = self.config.sumo_binary.clone();
+        options.gui = self.config.gui;
         options.read_timeout = Duration::from_secs_f64(self.config.traci_timeout_s.max(0.1));
         self.client = Some(TraciClient::launch(&options).await?);
         Ok(())
@@ -393,6 +455,8 @@ impl SumoCore {
         self.lingering.clear();
         self.to_remove.clear();
         self.to_stop.clear();
+        // Commands for the last episode's agents must not reach this one's (ids are reused).
+        self.queued.clear();
         self.tally = EpisodeTally::default();
         self.episode_step = 0;
         let points = self
@@ -574,6 +638,32 @@ impl SumoCore {
                     b.vehicle_change_sublane(&id.0, cmd.lateral);
                 }
                 None => {}
+            }
+        }
+        for command in self.queued.drain(..) {
+            let in_sumo = |id: &AgentId| self.active.contains_key(id) || self.lingering.contains_key(id);
+            match command {
+                StepCommand::SetColor { agent, color } if in_sumo(&agent) => {
+                    b.vehicle_set_color(&agent.0, color);
+                }
+                StepCommand::TrackVehicle { view, agent } => match agent {
+                    Some(a) if in_sumo(&a) => {
+                        b.gui_track_vehicle(&view, &a.0);
+                    }
+                    Some(_) => {}
+                    None => {
+                        b.gui_track_vehicle(&view, "");
+                    }
+                },
+                StepCommand::Screenshot {
+                    view,
+                    path,
+                    width,
+                    height,
+                } => {
+                    b.gui_screenshot(&view, &path, width, height);
+                }
+                StepCommand::SetColor { .. } => {}
             }
         }
         b.simulation_step();
@@ -942,6 +1032,21 @@ impl SumoEnv {
     /// The pid of the SUMO process, while one runs.
     pub fn sumo_pid(&self) -> Option<u32> {
         self.core.sumo_pid()
+    }
+
+    /// See [`SumoCore::set_episode_args`].
+    pub fn set_episode_args(&mut self, args: Vec<String>) {
+        self.core.set_episode_args(args);
+    }
+
+    /// See [`SumoCore::queue_command`].
+    pub fn queue_command(&mut self, command: StepCommand) {
+        self.core.queue_command(command);
+    }
+
+    /// See [`SumoCore::close`].
+    pub fn close(&mut self) -> Result<(), EnvError> {
+        self.runtime.block_on(self.core.close())
     }
 }
 
