@@ -2,11 +2,13 @@
 //!
 //! Data flows one way: SUMO -> [`traci`] -> [`env`] -> [`learn`] -> checkpoints and logs.
 //! [`scenario`] generates and describes the networks the environment runs on; [`fcd`]
-//! reads and summarises the FCD traces SUMO writes.
+//! reads and summarises the FCD traces SUMO writes; [`replay`] rolls a trained policy out
+//! live in sumo-gui or as an FCD trace for SUMO's tools.
 
 pub mod bench;
 pub mod env;
 pub mod fcd;
 pub mod learn;
+pub mod replay;
 pub mod scenario;
 pub mod traci;

@@ -4,8 +4,10 @@
 mod bench;
 mod bench_train;
 mod eval;
+mod export_fcd;
 mod fcd_summary;
 mod nets;
+mod replay;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +32,10 @@ pub enum Command {
     Train(train::TrainArgs),
     /// Evaluate a run's policy (or a random baseline): metrics table, JSON, sweep curve.
     Eval(eval::EvalArgs),
+    /// Replay a run's policy live in sumo-gui: coloured cars, tracking, screenshots.
+    Replay(replay::ReplayArgs),
+    /// Export a run's policy as an FCD trace written by SUMO, with a per-vehicle outcome file.
+    ExportFcd(export_fcd::ExportFcdArgs),
 }
 
 /// Runs the parsed command.
@@ -40,5 +46,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::FcdSummary(args) => fcd_summary::run(args),
         Command::Train(args) => train::run(args),
         Command::Eval(args) => eval::run(args),
+        Command::Replay(args) => replay::run(args),
+        Command::ExportFcd(args) => export_fcd::run(args),
     }
 }

@@ -153,6 +153,35 @@ fn build_sumo(
     scenario: Option<&Path>,
     count: usize,
 ) -> Result<Vec<AnyEnv>, FactoryError> {
+    let base = sumo_config_of(spec, net, scenario)?;
+    (0..count)
+        .map(|k| {
+            let config = SumoEnvConfig {
+                sumo_seed: spec.seed.wrapping_add(k as u64),
+                ..base.clone()
+            };
+            Ok(AnyEnv::Sumo(Box::new(SumoEnv::new(config)?)))
+        })
+        .collect()
+}
+
+/// The [`SumoEnvConfig`] a SUMO spec builds (what [`build_envs`] uses for its first env),
+/// for callers that need the concrete SUMO env (replay in sumo-gui, FCD export) and set
+/// more of its fields.
+pub fn sumo_config(spec: &EnvSpec) -> Result<SumoEnvConfig, FactoryError> {
+    match &spec.source {
+        EnvSource::Synthetic => Err(FactoryError::Invalid(
+            "the synthetic track has no SUMO simulation; this needs a run on a SUMO net".into(),
+        )),
+        EnvSource::Sumo { net, scenario } => sumo_config_of(spec, net, scenario.as_deref()),
+    }
+}
+
+fn sumo_config_of(
+    spec: &EnvSpec,
+    net: &Path,
+    scenario: Option<&Path>,
+) -> Result<SumoEnvConfig, FactoryError> {
     let horizon = spec
         .horizon
         .map(|h| {
@@ -160,19 +189,14 @@ fn build_sumo(
                 .map_err(|_| FactoryError::Invalid(format!("env.horizon {h} is too large")))
         })
         .transpose()?;
-    (0..count)
-        .map(|k| {
-            let config = SumoEnvConfig {
-                net: net.to_path_buf(),
-                scenario_config: scenario.map(Path::to_path_buf),
-                num_agents: spec.agents,
-                horizon,
-                sumo_seed: spec.seed.wrapping_add(k as u64),
-                ..SumoEnvConfig::default()
-            };
-            Ok(AnyEnv::Sumo(Box::new(SumoEnv::new(config)?)))
-        })
-        .collect()
+    Ok(SumoEnvConfig {
+        net: net.to_path_buf(),
+        scenario_config: scenario.map(Path::to_path_buf),
+        num_agents: spec.agents,
+        horizon,
+        sumo_seed: spec.seed,
+        ..SumoEnvConfig::default()
+    })
 }
 
 impl ParallelEnv for AnyEnv {

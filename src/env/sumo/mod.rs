@@ -95,7 +95,10 @@ pub enum StepCommand {
     /// `vehicle.setColor` of an agent's car.
     SetColor { agent: AgentId, color: Color },
     /// `gui.trackVehicle`: the view follows the agent's car (`None`: stop tracking).
-    TrackVehicle { view: String, agent: Option<AgentId> },
+    TrackVehicle {
+        view: String,
+        agent: Option<AgentId>,
+    },
     /// `gui.screenshot` of a view, written by SUMO at the end of the step.
     Screenshot {
         view: String,
@@ -641,7 +644,8 @@ impl SumoCore {
             }
         }
         for command in self.queued.drain(..) {
-            let in_sumo = |id: &AgentId| self.active.contains_key(id) || self.lingering.contains_key(id);
+            let in_sumo =
+                |id: &AgentId| self.active.contains_key(id) || self.lingering.contains_key(id);
             match command {
                 StepCommand::SetColor { agent, color } if in_sumo(&agent) => {
                     b.vehicle_set_color(&agent.0, color);
