@@ -1,5 +1,7 @@
 # The two commands a fresh Debian 12 machine needs:
-#   make demo   setup + the most complete user-facing job (for now: the TraCI benchmark)
+#   make demo   setup + a short TraCo training run on the toll plaza, an FCD export of its
+#               policy and the trace's summary (pictures: learning curve, trajectories,
+#               time-space diagram)
 #   make test   setup + every test (real SUMO processes included)
 SHELL := /bin/bash
 CARGO ?= cargo
@@ -17,8 +19,22 @@ test: setup
 	$(CARGO) test
 	$(CARGO) check --benches --quiet
 
-demo: setup
-	$(CARGO) run --release -- bench traci
+DEMO ?= runs/demo
+DEMO_STEPS ?= 2000
+BIN := ./target/release/traco-sumo
+
+demo: build
+	rm -rf $(DEMO)
+	$(BIN) train --net sumo_nets/tollgate.net.xml --algo traco --steps $(DEMO_STEPS) --out $(DEMO)
+	$(BIN) eval --run $(DEMO) --episodes 1
+	$(BIN) export-fcd --run $(DEMO) --out $(DEMO)/demo.fcd.xml --episodes 1
+	$(BIN) fcd-summary $(DEMO)/demo.fcd.xml --out $(DEMO)/fcd
+	@echo
+	@echo "learning curve:      $(DEMO)/learning_curve.png"
+	@echo "trajectory plot:     $(DEMO)/fcd/trajectories.png"
+	@echo "time-space diagram:  $(DEMO)/fcd/time_space.png"
+	@echo "FCD trace:           $(DEMO)/demo.fcd.xml (outcomes: $(DEMO)/demo.outcomes.csv)"
+	@echo "replay it live:      $(BIN) replay --run $(DEMO)   (headless: xvfb-run -a ... --record DIR)"
 
 fmt:
 	$(CARGO) fmt --all
