@@ -94,7 +94,11 @@ fn our_counts(trace: &Path) -> (u64, BTreeSet<String>, u64) {
     let (mut steps, mut records, mut ids) = (0, 0, BTreeSet::new());
     let mut last = f64::NEG_INFINITY;
     while let Some(ts) = reader.next_timestep().unwrap() {
-        assert!(ts.time > last, "times must increase: {} after {last}", ts.time);
+        assert!(
+            ts.time > last,
+            "times must increase: {} after {last}",
+            ts.time
+        );
         last = ts.time;
         steps += 1;
         for v in ts.vehicles() {
@@ -172,7 +176,10 @@ fn export_fcd_is_read_by_sumolib_converted_by_trace_exporter_and_summarised() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("steps/s"), "{stderr}");
     let (steps, ids, records) = our_counts(&trace);
-    assert!(steps >= 2 && records > 0, "{steps} steps, {records} records");
+    assert!(
+        steps >= 2 && records > 0,
+        "{steps} steps, {records} records"
+    );
     // Both episodes are in the one trace, with ids made unique per episode.
     assert!(ids.iter().any(|i| i.starts_with("e0_")), "{ids:?}");
     assert!(ids.iter().any(|i| i.starts_with("e1_")), "{ids:?}");
@@ -205,7 +212,9 @@ fn export_fcd_is_read_by_sumolib_converted_by_trace_exporter_and_summarised() {
         "simulator_lost",
     ];
     for id in &ids {
-        let row = rows.get(id).unwrap_or_else(|| panic!("no outcome row for {id}"));
+        let row = rows
+            .get(id)
+            .unwrap_or_else(|| panic!("no outcome row for {id}"));
         assert!(outcomes.contains(&row["outcome"].as_str()), "{row:?}");
         assert!(!row["first_time"].is_empty(), "{row:?}");
         let spawn: u64 = row["spawn_step"].parse().unwrap();
@@ -240,7 +249,11 @@ fn export_fcd_is_read_by_sumolib_converted_by_trace_exporter_and_summarised() {
         String::from_utf8_lossy(&conv.stderr)
     );
     let gps = std::fs::read_to_string(&gpsdat).unwrap();
-    assert_eq!(gps.lines().count() as u64, records, "one gpsdat line per record");
+    assert_eq!(
+        gps.lines().count() as u64,
+        records,
+        "one gpsdat line per record"
+    );
     assert!(std::fs::read_to_string(&kml).unwrap().contains("<kml"));
 
     // fcd-summary takes it: one CSV row per vehicle.
@@ -283,7 +296,11 @@ fn export_fcd_to_stdout_streams_the_same_trace() {
         outcomes.to_str().unwrap(),
     ]);
     let stdout = String::from_utf8(out.stdout).unwrap();
-    assert!(stdout.starts_with("<?xml"), "{}", &stdout[..stdout.len().min(200)]);
+    assert!(
+        stdout.starts_with("<?xml"),
+        "{}",
+        &stdout[..stdout.len().min(200)]
+    );
     assert!(!String::from_utf8_lossy(&out.stderr).contains("<?xml"));
     // Same policy, same seed: the same trace (SUMO's header comment names other files).
     let body = |t: &str| t[t.find("<fcd-export").unwrap()..].to_string();
@@ -337,7 +354,14 @@ fn replay_in_sumo_gui_records_coloured_screenshots() {
     let frames = tmp.path().join("frames");
     let out = Command::new(BIN)
         .args(["replay", "--run", run_dir.to_str().unwrap()])
-        .args(["--delay", "0", "--window-size", "900x700", "--track", "a0"])
+        .args([
+            "--delay",
+            "0",
+            "--window-size",
+            "900x700",
+            "--track",
+            "agent0",
+        ])
         .arg("--record")
         .arg(&frames)
         .env("DISPLAY", display.display())
@@ -360,7 +384,12 @@ fn replay_in_sumo_gui_records_coloured_screenshots() {
         let img = image::open(p).unwrap().to_rgba8();
         assert!(img.width() > 100 && img.height() > 100);
         let colours: BTreeSet<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
-        assert!(colours.len() > 8, "{}: {} colours", p.display(), colours.len());
+        assert!(
+            colours.len() > 8,
+            "{}: {} colours",
+            p.display(),
+            colours.len()
+        );
         blue += pixels_near(&img, [40, 90, 230]);
     }
     // The live cars are drawn in the replay's blue (set in the step's own message).

@@ -18,6 +18,16 @@ use crate::learn::{AlgorithmName, Decision};
 use crate::traci::gui::DEFAULT_VIEW;
 use crate::traci::Color;
 
+/// sumo-gui view settings for nets whose `.sumocfg` names none: cars in the colour TraCI
+/// gives them (vehicleMode 0), drawn as simple shapes (not the default triangles) and
+/// 1.5x enlarged so they read at the zoom that shows a whole scenario.
+pub const DEFAULT_VIEW_SETTINGS: &str = r#"<viewsettings>
+    <scheme name="traco-replay">
+        <vehicles vehicleMode="0" vehicleQuality="2" vehicle_minSize="1" vehicle_exaggeration="1.5" showBlinker="1"/>
+    </scheme>
+</viewsettings>
+"#;
+
 /// Options of a live replay.
 #[derive(Debug, Clone)]
 pub struct ReplayOptions {
@@ -93,9 +103,17 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         "--window-size".to_string(),
         format!("{w},{h}"),
     ];
-    if let Some(settings) = gui_settings_of(&env_config.net) {
-        args.extend(["-g".to_string(), settings.display().to_string()]);
-    }
+    // The scenario's own view settings, else ours (kept until sumo-gui has quit).
+    let view_dir = tempfile::tempdir().map_err(|e| ReplayError::io(&std::env::temp_dir(), e))?;
+    let settings = match gui_settings_of(&env_config.net) {
+        Some(s) => s,
+        None => {
+            let p = view_dir.path().join("view.xml");
+            std::fs::write(&p, DEFAULT_VIEW_SETTINGS).map_err(|e| ReplayError::io(&p, e))?;
+            p
+        }
+    };
+    args.extend(["-g".to_string(), settings.display().to_string()]);
     env_config.extra_sumo_args.extend(args);
     let (mut env, mut policy) = load(&checkpoint, env_config, run_config)?;
     let mut color_by = options.color_by;
@@ -133,6 +151,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     )?;
     // TraCI close: sumo-gui writes the last screenshot and quits (--quit-on-end).
     env.close()?;
+    drop(view_dir);
     Ok(ReplayReport {
         algorithm: policy.algorithm,
         checkpoint,
