@@ -380,18 +380,24 @@ fn replay_in_sumo_gui_records_coloured_screenshots() {
     assert!(pngs.len() >= 5, "{} screenshots", pngs.len());
     assert!(frames.join("frame-000000.png").is_file());
     let mut blue = 0;
+    let mut poor = Vec::new();
     for p in &pngs {
         let img = image::open(p).unwrap().to_rgba8();
         assert!(img.width() > 100 && img.height() > 100);
         let colours: BTreeSet<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
-        assert!(
-            colours.len() > 8,
-            "{}: {} colours",
-            p.display(),
-            colours.len()
-        );
+        // sumo-gui draws flat colours (no anti-aliasing under Xvfb): background, road and
+        // markings, car bodies, windows, lights (4 to 7 here); a blank frame has 1, the
+        // net without cars 2.
+        if colours.len() < 4 {
+            poor.push((p.file_name().unwrap().to_owned(), colours));
+        }
         blue += pixels_near(&img, [40, 90, 230]);
     }
+    assert!(poor.is_empty(), "frames with few colours: {poor:?}");
+    // The cars move: the scene changes between the second and the last frame.
+    let second = image::open(&pngs[1]).unwrap().to_rgba8();
+    let last = image::open(pngs.last().unwrap()).unwrap().to_rgba8();
+    assert_ne!(second.as_raw(), last.as_raw(), "the frames do not change");
     // The live cars are drawn in the replay's blue (set in the step's own message).
     assert!(blue > 0, "no live-blue pixels in {} frames", pngs.len());
 }
