@@ -401,3 +401,66 @@ fn replay_in_sumo_gui_records_coloured_screenshots() {
     // The live cars are drawn in the replay's blue (set in the step's own message).
     assert!(blue > 0, "no live-blue pixels in {} frames", pngs.len());
 }
+
+#[test]
+fn replay_coloured_by_traco_orders_draws_no_outcome_blue() {
+    let run_dir = trained_run();
+    let display = xvfb::Xvfb::start(1280, 1024).expect("Xvfb starts");
+    let tmp = tempfile::tempdir().unwrap();
+    let frames = tmp.path().join("frames");
+    let out = Command::new(BIN)
+        .args(["replay", "--run", run_dir.to_str().unwrap()])
+        .args(["--delay", "0", "--window-size", "900x700"])
+        .args(["--color-by", "order", "--seed", "7"])
+        .arg("--record")
+        .arg(&frames)
+        .env("DISPLAY", display.display())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "replay failed:\n{stderr}");
+    // A TraCo run has orders: no fallback note.
+    assert!(!stderr.contains("colouring by outcome instead"), "{stderr}");
+    let mut blue = 0;
+    let mut frames_seen = 0;
+    // What an outcome-coloured replay draws (background, road, markings, scale, lights,
+    // blue bodies with their lighter windows): the order colours must add others.
+    let palette: BTreeSet<[u8; 3]> = [
+        [0, 0, 0],
+        [255, 255, 255],
+        [51, 51, 51],
+        [255, 51, 0],
+        [255, 204, 0],
+        [40, 90, 230],
+        [104, 154, 255],
+    ]
+    .into();
+    let mut others = BTreeSet::new();
+    for e in std::fs::read_dir(&frames).unwrap() {
+        let img = image::open(e.unwrap().path()).unwrap().to_rgba8();
+        blue += pixels_near(&img, [40, 90, 230]);
+        others.extend(
+            img.pixels()
+                .map(|p| [p[0], p[1], p[2]])
+                .filter(|c| !palette.contains(c)),
+        );
+        frames_seen += 1;
+    }
+    assert!(frames_seen >= 5);
+    // SUMO's default yellow would mean the colours never arrived.
+    assert!(!others.contains(&[255, 255, 0]), "default-yellow cars");
+    assert!(!others.is_empty(), "no order colours drawn");
+    // Live cars carry their order's colour, not the live blue of outcome colouring.
+    assert_eq!(blue, 0, "outcome-blue pixels with --color-by order");
+}
+
+#[test]
+fn replay_without_a_display_says_what_to_do() {
+    let out = Command::new(BIN)
+        .args(["replay", "--run", trained_run().to_str().unwrap()])
+        .env_remove("DISPLAY")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("xvfb-run"));
+}
