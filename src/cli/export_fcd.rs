@@ -74,6 +74,9 @@ pub fn run(args: ExportFcdArgs) -> anyhow::Result<()> {
         sumo_binary: args.sumo_binary,
     };
     let report = export_fcd(&options)?;
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
     eprintln!(
         "exported {} episode(s) of {} ({}): {} timesteps, {} vehicles, {} records; {} steps at {:.1} steps/s",
         report.episodes.len(),

@@ -11,6 +11,7 @@
 //! the per-vehicle first/last times.
 
 use std::collections::HashMap;
+use std::fmt::Write as _;
 use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -59,6 +60,8 @@ pub struct ExportReport {
     pub outcome_rows: usize,
     pub steps: u64,
     pub steps_per_second: f64,
+    /// Episode files SUMO did not finish (see [`MergeStats::warnings`]).
+    pub warnings: Vec<String>,
 }
 
 /// Runs the export; see the module docs.
@@ -167,6 +170,7 @@ pub fn export_fcd(options: &ExportOptions) -> Result<ExportReport, ReplayError> 
         outcome_rows: observer.log.rows().len(),
         steps: observer.progress.steps,
         steps_per_second: observer.progress.steps_per_second(),
+        warnings: stats.warnings,
     })
 }
 
@@ -208,15 +212,18 @@ impl EpisodeObserver<SumoEnv> for ExportObserver {
 }
 
 /// Counts of a merged trace.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct MergeStats {
     pub timesteps: u64,
     pub records: u64,
+    /// Episode files SUMO did not finish (it died): their complete timesteps were kept.
+    pub warnings: Vec<String>,
 }
 
 /// Merges per-episode FCD files (as SUMO writes them: one element per line) into one
 /// trace on `out`; see the module docs. `times` receives each vehicle's first and last
-/// (merged) time.
+/// (merged) time. A file cut short (SUMO died mid-episode) keeps its complete timesteps,
+/// with a warning in the stats.
 pub fn merge_traces(
     files: &[(u64, PathBuf)],
     step_length: f64,
@@ -232,7 +239,11 @@ pub fn merge_traces(
         let mut in_body = false;
         let mut closed = false;
         let mut last_time: Option<f64> = None;
+        let mut pending_time: Option<f64> = None;
         let mut current = 0.0f64;
+        // The current timestep, written out only once complete (memory: one timestep).
+        let mut pending = String::new();
+        let mut pending_ids: Vec<String> = Vec::new();
         let trace_err = |line: usize, reason: String| ReplayError::Trace {
             path: path.clone(),
             line,
@@ -274,46 +285,79 @@ pub fn merge_traces(
                 let time: f64 = raw
                     .parse()
                     .map_err(|_| trace_err(n + 1, format!("time {raw:?} is not a number")))?;
-                last_time = Some(time);
                 current = time + offset;
                 let decimals = raw.split('.').nth(1).map_or(0, str::len).max(2);
                 let indent = &line[..line.len() - t.len()];
-                writeln!(
-                    out,
+                pending.clear();
+                pending_ids.clear();
+                let _ = writeln!(
+                    pending,
                     "{indent}<timestep time=\"{current:.decimals$}\"{}",
                     &rest[end + 1..]
-                )
-                .map_err(write_err)?;
-                stats.timesteps += 1;
+                );
+                pending_time = Some(time);
+                if t.trim_end().ends_with("/>") {
+                    flush(&mut pending, &mut pending_ids, out, times, current)?;
+                    last_time = pending_time;
+                    stats.timesteps += 1;
+                }
             } else if let Some(rest) = t.strip_prefix("<vehicle id=\"") {
                 let end = rest
                     .find('"')
                     .ok_or_else(|| trace_err(n + 1, "unterminated vehicle id".into()))?;
                 let id = vehicle_id(*episode, &rest[..end]);
                 let indent = &line[..line.len() - t.len()];
-                writeln!(out, "{indent}<vehicle id=\"{id}\"{}", &rest[end + 1..])
-                    .map_err(write_err)?;
-                times
-                    .entry(id)
-                    .and_modify(|e| e.1 = current)
-                    .or_insert((current, current));
-                stats.records += 1;
+                let _ = writeln!(pending, "{indent}<vehicle id=\"{id}\"{}", &rest[end + 1..]);
+                pending_ids.push(id);
+            } else if t.starts_with("</timestep") {
+                pending.push_str(&line);
+                pending.push('\n');
+                stats.records += pending_ids.len() as u64;
+                flush(&mut pending, &mut pending_ids, out, times, current)?;
+                last_time = pending_time;
+                stats.timesteps += 1;
             } else {
-                writeln!(out, "{line}").map_err(write_err)?;
+                pending.push_str(&line);
+                pending.push('\n');
             }
         }
         if !closed {
-            return Err(trace_err(
-                0,
-                "the trace has no closing </fcd-export>: SUMO did not finish it".into(),
+            // SUMO died or was killed before finishing this file: keep its complete
+            // timesteps, drop the cut one, and say so.
+            stats.warnings.push(format!(
+                "{} ends early (SUMO did not finish it): kept its timesteps up to t = {}",
+                path.display(),
+                last_time.map_or("-".to_string(), |t| format!("{t:.2}"))
             ));
         }
+        pending.clear();
+        pending_ids.clear();
         if let Some(t) = last_time {
             offset += t + step_length;
         }
     }
     writeln!(out, "</fcd-export>").map_err(write_err)?;
     Ok(stats)
+}
+
+/// Writes a complete timestep and records its vehicles' times.
+fn flush(
+    pending: &mut String,
+    ids: &mut Vec<String>,
+    out: &mut impl Write,
+    times: &mut HashMap<String, (f64, f64)>,
+    time: f64,
+) -> Result<(), ReplayError> {
+    out.write_all(pending.as_bytes())
+        .map_err(|e| ReplayError::io(Path::new("<trace output>"), e))?;
+    for id in ids.drain(..) {
+        times
+            .entry(id)
+            .and_modify(|e| e.1 = time)
+            .or_insert((time, time));
+    }
+    pending.clear();
+    Ok(())
 }
 
 #[cfg(test)]
@@ -349,7 +393,8 @@ mod tests {
             s,
             MergeStats {
                 timesteps: 3,
-                records: 4
+                records: 4,
+                warnings: vec![]
             }
         );
         assert_eq!(text.matches("<fcd-export").count(), 1);
@@ -361,11 +406,23 @@ mod tests {
     }
 
     #[test]
-    fn an_unfinished_episode_file_is_an_error() {
+    fn a_cut_episode_file_keeps_its_complete_timesteps() {
         let dir = tempfile::tempdir().unwrap();
         let a = dir.path().join("a.xml");
-        std::fs::write(&a, "<fcd-export>\n    <timestep time=\"0.00\">\n").unwrap();
-        let err = merge_traces(&[(0, a)], 0.1, &mut Vec::new(), &mut HashMap::new()).unwrap_err();
-        assert!(err.to_string().contains("closing"), "{err}");
+        std::fs::write(
+            &a,
+            "<fcd-export>\n    <timestep time=\"0.00\">\n        <vehicle id=\"x\"/>\n    </timestep>\n    <timestep time=\"0.10\">\n        <vehicle id=\"x\"/>\n        <vehicle id=\"y\"/>\n",
+        )
+        .unwrap();
+        let mut out = Vec::new();
+        let mut times = HashMap::new();
+        let s = merge_traces(&[(0, a)], 0.1, &mut out, &mut times).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert_eq!((s.timesteps, s.records), (1, 1));
+        assert_eq!(s.warnings.len(), 1, "{:?}", s.warnings);
+        assert!(s.warnings[0].contains("ends early"), "{:?}", s.warnings);
+        assert!(!text.contains("0.10") && !text.contains("e0_y"), "{text}");
+        assert!(text.trim_end().ends_with("</fcd-export>"), "{text}");
+        assert_eq!(times.len(), 1);
     }
 }
