@@ -4,13 +4,11 @@
 //! streams the same trace; the replay records non-blank screenshots with the cars in their
 //! colours.
 
-#[path = "support/xvfb.rs"]
-mod xvfb;
-
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
+use traco_sumo::gui::{VirtualDisplay, XvfbOptions};
 
 use traco_sumo::fcd::FcdReader;
 
@@ -349,7 +347,11 @@ fn pixels_near(img: &image::RgbaImage, rgb: [u8; 3]) -> usize {
 #[test]
 fn replay_in_sumo_gui_records_coloured_screenshots() {
     let run_dir = trained_run();
-    let display = xvfb::Xvfb::start(1280, 1024).expect("Xvfb starts");
+    let display = VirtualDisplay::start_with(&XvfbOptions {
+        screen: "1280x1024x24".into(),
+        ..XvfbOptions::default()
+    })
+    .expect("Xvfb starts");
     let tmp = tempfile::tempdir().unwrap();
     let frames = tmp.path().join("frames");
     let out = Command::new(BIN)
@@ -364,7 +366,7 @@ fn replay_in_sumo_gui_records_coloured_screenshots() {
         ])
         .arg("--record")
         .arg(&frames)
-        .env("DISPLAY", display.display())
+        .env("DISPLAY", display.name())
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -405,7 +407,11 @@ fn replay_in_sumo_gui_records_coloured_screenshots() {
 #[test]
 fn replay_coloured_by_traco_orders_draws_no_outcome_blue() {
     let run_dir = trained_run();
-    let display = xvfb::Xvfb::start(1280, 1024).expect("Xvfb starts");
+    let display = VirtualDisplay::start_with(&XvfbOptions {
+        screen: "1280x1024x24".into(),
+        ..XvfbOptions::default()
+    })
+    .expect("Xvfb starts");
     let tmp = tempfile::tempdir().unwrap();
     let frames = tmp.path().join("frames");
     let out = Command::new(BIN)
@@ -414,7 +420,7 @@ fn replay_coloured_by_traco_orders_draws_no_outcome_blue() {
         .args(["--color-by", "order", "--seed", "7"])
         .arg("--record")
         .arg(&frames)
-        .env("DISPLAY", display.display())
+        .env("DISPLAY", display.name())
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
