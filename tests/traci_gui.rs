@@ -352,3 +352,38 @@ fn parking_opens_in_sumo_gui() {
 fn intersection_opens_in_sumo_gui() {
     open_scenario_in_sumo_gui("intersection");
 }
+
+/// netedit 1.15 has no quit-after-load option and its `-c` takes a netedit configuration,
+/// not a `.sumocfg`, so each net is opened as `netedit -s NET -a ADD`: it must still be
+/// running after a few seconds and must have reported no error while loading.
+#[test]
+fn every_scenario_net_opens_in_netedit() {
+    let display = VirtualDisplay::start().expect("Xvfb starts");
+    let nets = Path::new(env!("CARGO_MANIFEST_DIR")).join("sumo_nets");
+    for name in ["bottleneck", "tollgate", "parking", "intersection"] {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("netedit.log");
+        let log_file = std::fs::File::create(&log).unwrap();
+        let child = Command::new("netedit")
+            .arg("-s")
+            .arg(nets.join(format!("{name}.net.xml")))
+            .arg("-a")
+            .arg(nets.join(format!("{name}.add.xml")))
+            .args(["--window-size", WINDOW_SIZE])
+            .env("DISPLAY", display.name())
+            .env("HOME", dir.path())
+            .env("SUMO_HOME", "/usr/share/sumo")
+            .stdout(log_file.try_clone().unwrap())
+            .stderr(log_file)
+            .spawn()
+            .expect("netedit starts");
+        let mut child = Reaped(child);
+        let exited = wait_for(&mut child, Duration::from_secs(4));
+        let text = std::fs::read_to_string(&log).unwrap_or_default();
+        assert!(
+            exited.is_none(),
+            "netedit quit on {name}: {exited:?}\n{text}"
+        );
+        assert!(!text.contains("Error"), "netedit on {name}:\n{text}");
+    }
+}
