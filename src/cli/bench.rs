@@ -3,7 +3,7 @@
 use super::bench_train;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
-use traco_sumo::bench::env::{self, EnvBenchConfig};
+use traco_sumo::bench::env::{self, BenchPolicy, BenchSchedule, EnvBenchConfig};
 use traco_sumo::bench::traci::{self, TraciBenchConfig};
 
 /// Run a benchmark.
@@ -15,7 +15,7 @@ pub struct Bench {
 
 #[derive(Debug, Subcommand)]
 pub enum Which {
-    /// Environment steps/s with random actions on K SUMO instances, and where the time goes.
+    /// Environment steps/s on K SUMO instances, and where the time goes (per instance).
     Env {
         /// The network (a generated scenario or any .net.xml).
         #[arg(long, default_value = "sumo_nets/tollgate.net.xml")]
@@ -32,6 +32,14 @@ pub enum Which {
         /// SUMO binary (default: $SUMO_BINARY, else `sumo`).
         #[arg(long)]
         sumo_binary: Option<PathBuf>,
+        /// Actions: `random` (many agents leave the road) or `straight` (gentle
+        /// acceleration to 3 m/s, no lateral motion: more agents stay alive).
+        #[arg(long, default_value_t = BenchPolicy::Random)]
+        policy: BenchPolicy,
+        /// `lockstep` (all instances step together, as the trainer uses them) or
+        /// `pipelined` (each instance's next step goes out as soon as its reply is processed).
+        #[arg(long, default_value_t = BenchSchedule::Lockstep)]
+        schedule: BenchSchedule,
     },
     /// TraCI client steps/s on a 40-vehicle sub-lane workload vs SUMO alone.
     Traci {
@@ -59,9 +67,11 @@ pub fn run(bench: Bench) -> anyhow::Result<()> {
             steps,
             num_agents,
             sumo_binary,
+            policy,
+            schedule,
         } => {
             eprintln!(
-                "bench env: {} x {steps} steps, random actions",
+                "bench env: {} x {envs} instance(s) x {steps} steps, {policy} actions, {schedule}",
                 net.display()
             );
             let r = env::run(&EnvBenchConfig {
@@ -70,18 +80,39 @@ pub fn run(bench: Bench) -> anyhow::Result<()> {
                 steps,
                 num_agents,
                 sumo_binary,
+                policy,
+                schedule,
             })?;
             println!(
-                "env: {:.0} env steps/s, {:.0} agent steps/s ({} instance(s), {:.1} agents on average, {} steps each); time: SUMO+TraCI {:.0}%, observations {:.0}%, rest {:.0}%",
+                "env: {:.0} env steps/s, {:.0} agent steps/s ({} instance(s), {policy} actions, {:.1} of {} agents alive on average, {} steps each); time: SUMO+TraCI {:.0}%, observations {:.0}%, rest {:.0}%",
                 r.env_steps_per_s,
                 r.agent_steps_per_s,
                 r.envs,
                 r.mean_agents,
+                r.num_agents,
                 r.steps,
                 100.0 * r.sumo_share,
                 100.0 * r.observation_share,
                 100.0 * r.rest_share
             );
+            let opt = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.0}"));
+            println!(
+                "  {schedule}, per vector step: wall {:.0} us, concurrency {:.2}; env thread CPU {} us, waiting for a CPU {} us",
+                r.wall_us_per_vec_step,
+                r.concurrency,
+                opt(r.env_thread_cpu_us),
+                opt(r.env_thread_runqueue_us)
+            );
+            for (k, s) in r.per_instance.iter().enumerate() {
+                println!(
+                    "  instance {k} per step: round trip {:.0} us (SUMO CPU {} us, SUMO waiting for a CPU {} us), observations {:.0} us, rest {:.0} us",
+                    s.sumo_round_trip_us,
+                    opt(s.sumo_cpu_us),
+                    opt(s.sumo_runqueue_us),
+                    s.observation_us,
+                    s.rest_us
+                );
+            }
             println!(
                 "{}",
                 serde_json::to_string(&serde_json::json!({ "bench": "env", "result": r }))?

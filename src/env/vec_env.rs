@@ -2,11 +2,19 @@
 //! concurrently on one current-thread tokio runtime: the K round trips overlap, so K SUMOs
 //! use K cores while the Rust side stays single-threaded.
 //!
+//! [`VecEnv::step`] is lock-step: the K requests go out together, each reply is processed as
+//! it arrives (while the other SUMOs still compute), and the call returns when all K are
+//! done, so the caller can act on all observations at once (batched inference).
+//! [`VecEnv::run_pipelined`] drops the lock-step: as soon as one instance's reply is
+//! processed, the policy gives that instance's next actions and its next request goes out,
+//! so no SUMO waits for the slowest instance or for the others' observation work.
+//!
 //! Instance k resets with `seed + k` (and `seed + k + K * episode` after each auto-reset),
 //! so every instance is deterministic on its own. With `auto_reset` an instance whose
 //! episode ended is reset inside the same `step`; its next observations are in
 //! [`VecStep::reset`].
 
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::future::Future;
 use std::pin::Pin;
@@ -141,17 +149,86 @@ impl VecEnv {
             .collect();
         let results = self.runtime.block_on(join_all(futures));
         let mut out = Vec::with_capacity(results.len());
-        for (k, r) in results.into_iter().enumerate() {
-            let result = r?;
-            let reset = if self.auto_reset && !self.envs[k].is_running() {
-                self.episodes[k] += 1;
-                let s = self.episode_seed(k);
-                Some(self.runtime.block_on(self.envs[k].reset(s))?)
-            } else {
-                None
-            };
-            out.push(VecStep { result, reset });
+        for r in results {
+            out.push(VecStep {
+                result: r?,
+                reset: None,
+            });
+        }
+        if self.auto_reset {
+            // The instances whose episode ended are reset together: their `load` round
+            // trips overlap instead of each keeping the others waiting.
+            let ended: Vec<usize> = (0..self.envs.len())
+                .filter(|&k| !self.envs[k].is_running())
+                .collect();
+            if !ended.is_empty() {
+                let mut seeds = Vec::with_capacity(ended.len());
+                for &k in &ended {
+                    self.episodes[k] += 1;
+                    seeds.push(self.episode_seed(k));
+                }
+                let futures = self
+                    .envs
+                    .iter_mut()
+                    .enumerate()
+                    .filter(|(k, _)| ended.contains(k))
+                    .zip(seeds)
+                    .map(|((_, env), s)| env.reset(s))
+                    .collect();
+                let resets = self.runtime.block_on(join_all(futures));
+                for (k, r) in ended.into_iter().zip(resets) {
+                    out[k].reset = Some(r?);
+                }
+            }
         }
         Ok(out)
+    }
+
+    /// Runs up to `steps` steps on every instance without lock-step (see the module docs).
+    /// `policy(k, env, last)` gives instance k's next actions: first with `last = None`
+    /// (after the reset), then after each of its steps with that step's result. An instance
+    /// without auto-reset stops when its episode ends. Returns the steps each instance ran.
+    ///
+    /// The instances run interleaved on one thread; `policy` is never called re-entrantly.
+    pub fn run_pipelined<F>(&mut self, steps: u64, policy: F) -> Result<Vec<u64>, EnvError>
+    where
+        F: FnMut(usize, &SumoCore, Option<&VecStep>) -> BTreeMap<AgentId, Action>,
+    {
+        let policy = RefCell::new(policy);
+        let (seed, n, auto_reset) = (self.seed, self.envs.len() as u64, self.auto_reset);
+        let futures = self
+            .envs
+            .iter_mut()
+            .zip(self.episodes.iter_mut())
+            .enumerate()
+            .map(|(k, (env, episode))| {
+                let policy = &policy;
+                async move {
+                    // The borrow is never held across an await, so it cannot clash.
+                    let mut actions = (policy.borrow_mut())(k, &*env, None);
+                    let mut done = 0;
+                    while done < steps && env.is_running() {
+                        let result = env.step(&actions).await?;
+                        done += 1;
+                        let reset = if auto_reset && !env.is_running() {
+                            *episode += 1;
+                            let s = seed
+                                .wrapping_add(k as u64)
+                                .wrapping_add(n.wrapping_mul(*episode));
+                            Some(env.reset(s).await?)
+                        } else {
+                            None
+                        };
+                        let step = VecStep { result, reset };
+                        actions = (policy.borrow_mut())(k, &*env, Some(&step));
+                    }
+                    Ok::<u64, EnvError>(done)
+                }
+            })
+            .collect();
+        self.runtime
+            .block_on(join_all(futures))
+            .into_iter()
+            .collect()
     }
 }

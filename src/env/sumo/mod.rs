@@ -272,6 +272,11 @@ impl SumoCore {
         self.builder.size()
     }
 
+    /// The target population (`num_agents`, or the scenario's count).
+    pub fn num_agents(&self) -> usize {
+        self.num_agents
+    }
+
     /// The agents that must act in the next step.
     pub fn agents(&self) -> Vec<AgentId> {
         self.active.keys().cloned().collect()
