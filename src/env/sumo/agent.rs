@@ -44,8 +44,11 @@ pub struct Agent {
     pub toll: Option<TollTracker>,
     /// Set until the car is added to SUMO (with the next message).
     pub pending: Option<SpawnPoint>,
-    /// The parking space the agent starts in or is heading to.
-    pub space: Option<String>,
+    /// The parking space the agent was spawned in (it holds it while it stands on the
+    /// space's leave edge, its spawn edge).
+    pub start_space: Option<String>,
+    /// The parking space its destination edge enters (held while the agent is active).
+    pub destination_space: Option<String>,
     pub last_observation: Vec<f32>,
 }
 
@@ -56,7 +59,7 @@ impl Agent {
         route: (usize, usize),
         body: VehicleBody,
         p: SpawnPoint,
-        space: Option<String>,
+        spaces: (Option<String>, Option<String>),
         toll: Option<&TollZone>,
     ) -> Agent {
         Agent {
@@ -81,7 +84,8 @@ impl Agent {
             commanded_speed: 0.0,
             toll: toll.map(|t| TollTracker::new(t.min_stay_steps)),
             pending: Some(p),
-            space,
+            start_space: spaces.0,
+            destination_space: spaces.1,
             last_observation: Vec::new(),
         }
     }

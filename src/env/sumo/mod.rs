@@ -400,9 +400,10 @@ impl SumoCore {
         self.to_stop.clear();
         self.tally = EpisodeTally::default();
         self.episode_step = 0;
-        let points = self
+        let mut points = self
             .spawner
             .draw_reset(self.num_agents, &self.world, &mut self.rng)?;
+        self.spawn_order(&mut points);
         for p in points {
             self.spawn_agent(p)?;
         }
@@ -414,54 +415,72 @@ impl SumoCore {
         Ok((observations, infos))
     }
 
-    /// A new agent at `p`, added to SUMO with the next message.
-    fn spawn_agent(&mut self, p: SpawnPoint) -> Result<(), EnvError> {
+    /// A new agent at `p`, added to SUMO with the next message. In the parking lot a car is
+    /// spawned only where the rules allow (SCENARIOS.md): a car in a space only if nobody
+    /// holds that space, a car from outside only if some space is free for it (its
+    /// destination). Returns false when the point cannot be used now.
+    fn spawn_agent(&mut self, p: SpawnPoint) -> Result<bool, EnvError> {
         let slot = &self.spawner.slots[p.slot];
         let road = slot.road;
         let taken = self.taken_spaces();
+        if slot.space.as_ref().is_some_and(|own| taken.contains(own)) {
+            return Ok(false);
+        }
         let dests = &self.scenario.spawn_roads[road].destinations;
         let free: Vec<usize> = (0..dests.len())
-            .filter(|&d| {
-                self.spawner
-                    .space_of_destination(&dests[d].edge)
-                    .is_none_or(|s| !taken.contains(s))
-                    && slot.space.as_deref().is_none_or(|own| {
-                        self.spawner.space_of_destination(&dests[d].edge) != Some(own)
-                    })
+            .filter(|&d| match self.spawner.space_of_destination(&dests[d].edge) {
+                Some(s) => !taken.contains(s) && slot.space.as_deref() != Some(s),
+                None => true,
             })
             .collect();
-        let dest = if free.is_empty() {
-            self.rng.gen_range(0..dests.len().max(1))
-        } else {
-            free[self.rng.gen_range(0..free.len())]
-        };
+        if free.is_empty() {
+            // Every destination is a space someone holds: no car comes from here now.
+            return Ok(false);
+        }
+        let dest = free[self.rng.gen_range(0..free.len())];
         let body = self.spawner.body(&p)?;
         let id = self.population.spawn();
         self.tally.record_spawn();
-        let space = slot.space.clone().or_else(|| {
+        let spaces = (
+            slot.space.clone(),
             self.spawner
                 .space_of_destination(&dests[dest].edge)
-                .map(str::to_owned)
-        });
+                .map(str::to_owned),
+        );
         let agent = Agent::born(
             id.clone(),
             (road, dest),
             body,
             p,
-            space,
+            spaces,
             self.scenario.toll.as_ref(),
         );
         self.active.insert(id, agent);
-        Ok(())
+        Ok(true)
     }
 
-    /// Parking spaces that are some live agent's start or destination.
+    /// Parking spaces held now: the destinations of active agents, and the spaces cars were
+    /// spawned in while they still stand there (lingering ones included: they stand still).
     fn taken_spaces(&self) -> HashSet<String> {
-        self.active
+        let mut taken: HashSet<String> = self
+            .active
             .values()
-            .chain(self.lingering.values())
-            .filter_map(|a| a.space.clone())
-            .collect()
+            .filter_map(|a| a.destination_space.clone())
+            .collect();
+        for a in self.active.values().chain(self.lingering.values()) {
+            if let Some(s) = &a.start_space {
+                if a.road_id == self.scenario.spawn_roads[a.route.0].edge {
+                    taken.insert(s.clone());
+                }
+            }
+        }
+        taken
+    }
+
+    /// Spawn points in the order they are used: cars in parking spaces first, so a car from
+    /// outside is never sent to a space somebody is spawned in at the same moment.
+    fn spawn_order(&self, points: &mut [SpawnPoint]) {
+        points.sort_by_key(|p| self.spawner.slots[p.slot].space.is_none());
     }
 
     /// One environment step; see the module docs.
@@ -704,13 +723,14 @@ impl SumoCore {
                 .map(|a| *a.body.rect())
                 .collect();
             let taken = self.taken_spaces();
-            let points = self.spawner.draw_respawn(
+            let mut points = self.spawner.draw_respawn(
                 quota,
                 &bodies,
                 |s| taken.contains(s),
                 &self.world,
                 &mut self.rng,
             );
+            self.spawn_order(&mut points);
             for p in points {
                 self.spawn_agent(p)?;
             }
