@@ -151,8 +151,17 @@ impl SumoCore {
             }
             scenario.horizon = horizon;
         }
+        // Any count from 1 to the number of spawn slots works (generalisation sweeps use
+        // counts above and below the scenario's).
         let num_agents = config.num_agents.unwrap_or(scenario.agents);
-        if num_agents == 0 || num_agents > scenario.slot_count() {
+        if num_agents == 0 {
+            return Err(EnvError::config(
+                "num_agents",
+                0,
+                "must be at least 1",
+            ));
+        }
+        if num_agents > scenario.slot_count() {
             return Err(EnvError::NotEnoughSpawnSlots {
                 requested: num_agents,
                 available: scenario.slot_count(),
