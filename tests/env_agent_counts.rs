@@ -27,12 +27,24 @@ fn run_with(n: usize, steps: usize) {
         let before: Vec<AgentId> = env.agents();
         let actions: BTreeMap<AgentId, Action> = before
             .iter()
-            .map(|id| (id.clone(), [rng.gen_range(-0.2..=1.0), rng.gen_range(-0.3..=0.3)]))
+            .map(|id| {
+                (
+                    id.clone(),
+                    [rng.gen_range(-0.2..=1.0), rng.gen_range(-0.3..=0.3)],
+                )
+            })
             .collect();
         let r = env.step(&actions).unwrap();
-        spawned += r.observations.keys().filter(|id| !actions.contains_key(*id)).count();
+        spawned += r
+            .observations
+            .keys()
+            .filter(|id| !actions.contains_key(*id))
+            .count();
         let present = env.agents().len() + env.core().num_lingering();
-        assert!(present <= n, "{present} agents in the scene with num_agents = {n}");
+        assert!(
+            present <= n,
+            "{present} agents in the scene with num_agents = {n}"
+        );
     }
     assert!(spawned > n, "no respawn happened with num_agents = {n}");
 }
@@ -42,14 +54,20 @@ fn counts_below_and_above_the_scenario_default_run() {
     let scenario = Scenario::load(TOLLGATE.as_ref(), None).unwrap();
     assert_eq!(scenario.agents, 40);
     // 42 slots: above the default up to every slot filled.
-    assert!(scenario.slot_count() > 40, "{} slots", scenario.slot_count());
+    assert!(
+        scenario.slot_count() > 40,
+        "{} slots",
+        scenario.slot_count()
+    );
     run_with(10, 120);
     run_with(scenario.slot_count(), 120);
 }
 
 #[test]
 fn more_agents_than_slots_is_a_clear_error() {
-    let slots = Scenario::load(TOLLGATE.as_ref(), None).unwrap().slot_count();
+    let slots = Scenario::load(TOLLGATE.as_ref(), None)
+        .unwrap()
+        .slot_count();
     let mut c = SumoEnvConfig::for_net(TOLLGATE);
     c.num_agents = Some(slots + 1);
     let err = SumoEnv::new(c).unwrap_err();
@@ -59,7 +77,10 @@ fn more_agents_than_slots_is_a_clear_error() {
         "{err:?}"
     );
     let msg = err.to_string();
-    assert!(msg.contains(&format!("{} agents requested", slots + 1)), "{msg}");
+    assert!(
+        msg.contains(&format!("{} agents requested", slots + 1)),
+        "{msg}"
+    );
     assert!(msg.contains(&format!("{slots} slots")), "{msg}");
 
     // The path `eval --agents N` takes: the factory reports it before any SUMO starts.
@@ -78,5 +99,8 @@ fn more_agents_than_slots_is_a_clear_error() {
     let mut c = SumoEnvConfig::for_net(TOLLGATE);
     c.num_agents = Some(0);
     let err = SumoEnv::new(c).unwrap_err().to_string();
-    assert!(err.contains("num_agents") && err.contains("at least 1"), "{err}");
+    assert!(
+        err.contains("num_agents") && err.contains("at least 1"),
+        "{err}"
+    );
 }

@@ -146,7 +146,13 @@ fn parking_destinations_follow_the_rules_over_resets_and_respawns() {
                 .into_iter()
                 .filter(|id| known.insert(id.clone()))
                 .collect();
-            check(&env, &born, true, &mut seen, &format!("seed {seed} step {step}"));
+            check(
+                &env,
+                &born,
+                true,
+                &mut seen,
+                &format!("seed {seed} step {step}"),
+            );
         }
     }
     // The run really exercised the rules (else the checks above prove nothing).

@@ -8,7 +8,10 @@ use traco_sumo::env::api::{Action, AgentId, ParallelEnv};
 use traco_sumo::env::sumo::{SumoEnv, SumoEnvConfig};
 
 fn straight(env: &SumoEnv) -> BTreeMap<AgentId, Action> {
-    env.agents().into_iter().map(|id| (id, [0.3, 0.0])).collect()
+    env.agents()
+        .into_iter()
+        .map(|id| (id, [0.3, 0.0]))
+        .collect()
 }
 
 /// True once the process is gone or a zombie (it can no longer answer on its socket).
@@ -40,7 +43,11 @@ fn reset_reuses_the_running_sumo() {
     }
     let (obs, _) = env.reset(2).unwrap();
     assert_eq!(obs.len(), 6);
-    assert_eq!(env.sumo_pid(), Some(pid), "reset started a new SUMO instead of `load`");
+    assert_eq!(
+        env.sumo_pid(),
+        Some(pid),
+        "reset started a new SUMO instead of `load`"
+    );
     // The reloaded simulation is a fresh one: the new agents step normally.
     let a = straight(&env);
     let r = env.step(&a).unwrap();
@@ -63,7 +70,10 @@ fn reset_relaunches_sumo_when_load_fails() {
     assert!(killed.success());
     let t = Instant::now();
     while !is_dead(pid) {
-        assert!(t.elapsed() < Duration::from_secs(5), "SUMO {pid} did not die");
+        assert!(
+            t.elapsed() < Duration::from_secs(5),
+            "SUMO {pid} did not die"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
     // `load` on the dead connection fails; reset starts a new SUMO and the episode is the
@@ -71,10 +81,17 @@ fn reset_relaunches_sumo_when_load_fails() {
     let (obs, _) = env.reset(1).unwrap();
     let new_pid = env.sumo_pid().expect("a new SUMO runs");
     assert_ne!(new_pid, pid);
-    assert_eq!(obs, first, "the relaunched episode differs from the first with seed 1");
+    assert_eq!(
+        obs, first,
+        "the relaunched episode differs from the first with seed 1"
+    );
     for _ in 0..10 {
         let a = straight(&env);
         let r = env.step(&a).unwrap();
-        assert!(r.infos.values().all(|i| i.outcome.is_none()), "{:?}", r.infos);
+        assert!(
+            r.infos.values().all(|i| i.outcome.is_none()),
+            "{:?}",
+            r.infos
+        );
     }
 }

@@ -233,7 +233,11 @@ pub fn run(config: &EnvBenchConfig) -> Result<EnvBenchResult, EnvError> {
     let mut per_instance = Vec::new();
     for ((e, b), sb) in v.envs().iter().zip(before).zip(sumo_before) {
         let t = e.timings();
-        let (ds, dobs, drest) = (t.sumo - b.sumo, t.observation - b.observation, t.rest - b.rest);
+        let (ds, dobs, drest) = (
+            t.sumo - b.sumo,
+            t.observation - b.observation,
+            t.rest - b.rest,
+        );
         sumo += ds.as_secs_f64();
         obs += dobs.as_secs_f64();
         rest += drest.as_secs_f64();

@@ -155,11 +155,7 @@ impl SumoCore {
         // counts above and below the scenario's).
         let num_agents = config.num_agents.unwrap_or(scenario.agents);
         if num_agents == 0 {
-            return Err(EnvError::config(
-                "num_agents",
-                0,
-                "must be at least 1",
-            ));
+            return Err(EnvError::config("num_agents", 0, "must be at least 1"));
         }
         if num_agents > scenario.slot_count() {
             return Err(EnvError::NotEnoughSpawnSlots {
@@ -437,10 +433,12 @@ impl SumoCore {
         }
         let dests = &self.scenario.spawn_roads[road].destinations;
         let free: Vec<usize> = (0..dests.len())
-            .filter(|&d| match self.spawner.space_of_destination(&dests[d].edge) {
-                Some(s) => !taken.contains(s) && slot.space.as_deref() != Some(s),
-                None => true,
-            })
+            .filter(
+                |&d| match self.spawner.space_of_destination(&dests[d].edge) {
+                    Some(s) => !taken.contains(s) && slot.space.as_deref() != Some(s),
+                    None => true,
+                },
+            )
             .collect();
         if free.is_empty() {
             // Every destination is a space someone holds: no car comes from here now.
