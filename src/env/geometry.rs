@@ -441,9 +441,16 @@ impl Polyline {
 
     /// Distance from `p` to the axis-aligned bounding box (0 inside); a cheap lower bound.
     pub fn aabb_distance(&self, p: &Point2<f64>) -> f64 {
+        self.aabb_distance_squared(p).sqrt()
+    }
+
+    /// The square of [`Polyline::aabb_distance`]: the lidar culls every polyline for every
+    /// ray fan with it, where `hypot` showed up as a tenth of the observation time.
+    #[inline]
+    pub fn aabb_distance_squared(&self, p: &Point2<f64>) -> f64 {
         let dx = (self.aabb_min.x - p.x).max(p.x - self.aabb_max.x).max(0.0);
         let dy = (self.aabb_min.y - p.y).max(p.y - self.aabb_max.y).max(0.0);
-        dx.hypot(dy)
+        dx * dx + dy * dy
     }
 
     /// The point at distance `s` along the polyline (clamped to its ends) and the unit

@@ -148,7 +148,7 @@ impl Lidar {
             self.cast_rect(&origin, &fwd, rect, out);
         }
         for line in scene.boundaries {
-            if line.aabb_distance(&origin) <= range {
+            if line.aabb_distance_squared(&origin) <= range * range {
                 for seg in line.segments() {
                     self.cast_segment(&origin, &fwd, &seg, out);
                 }
@@ -288,11 +288,11 @@ impl Lidar {
         out: &mut [f32],
     ) {
         let (closest, _) = seg.closest_point(origin);
-        let dist = (closest - origin).norm();
-        if dist > self.config.range {
+        let dist_sq = (closest - origin).norm_squared();
+        if dist_sq > self.config.range * self.config.range {
             return;
         }
-        let window = if dist > 1e-6 {
+        let window = if dist_sq > 1e-12 {
             // Seen from a point off its line, a segment subtends less than 180 degrees: the
             // window is the short arc between the bearings of its two ends.
             let ba = cross_dot_angle(fwd, &(seg.a - origin));
