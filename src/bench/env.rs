@@ -60,7 +60,7 @@ impl std::fmt::Display for BenchPolicy {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BenchSchedule {
-    /// [`VecEnv::step`]: all K together, as the trainer steps them.
+    /// [`VecEnv::step`]: all K together, so a caller can act on all observations at once.
     Lockstep,
     /// [`VecEnv::run_pipelined`]: each instance's next request goes out as soon as its reply
     /// is processed.

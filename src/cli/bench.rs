@@ -36,7 +36,7 @@ pub enum Which {
         /// acceleration to 3 m/s, no lateral motion: more agents stay alive).
         #[arg(long, default_value_t = BenchPolicy::Random)]
         policy: BenchPolicy,
-        /// `lockstep` (all instances step together, as the trainer uses them) or
+        /// `lockstep` (`VecEnv::step`: all instances step together, for batched inference) or
         /// `pipelined` (each instance's next step goes out as soon as its reply is processed).
         #[arg(long, default_value_t = BenchSchedule::Lockstep)]
         schedule: BenchSchedule,
