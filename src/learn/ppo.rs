@@ -192,12 +192,25 @@ pub fn actor_terms(
     old_log_prob: &Tensor,
     advantages: &Tensor,
 ) -> (Surrogate, Tensor) {
+    let mean = actor.mean(actor_input);
+    policy_terms(cfg, actor, &mean, actions, old_log_prob, advantages)
+}
+
+/// [`actor_terms`] from the policy mean already computed (TraCo reuses it for eq. 12).
+pub fn policy_terms(
+    cfg: &PpoConfig,
+    actor: &super::policy::GaussianPolicy,
+    mean: &Tensor,
+    actions: &Tensor,
+    old_log_prob: &Tensor,
+    advantages: &Tensor,
+) -> (Surrogate, Tensor) {
     let adv = if cfg.normalise_advantages {
         normalise(advantages)
     } else {
         advantages.shallow_clone()
     };
-    let new_lp = actor.log_prob(&actor.mean(actor_input), actions);
+    let new_lp = actor.log_prob(mean, actions);
     let s = clipped_surrogate(&new_lp, old_log_prob, &adv, cfg.clip);
     (s, actor.entropy(1).mean(Kind::Float))
 }

@@ -56,7 +56,7 @@ use super::gae::gae_batch;
 use super::ippo::mean;
 use super::nets::{CrossAttention, Mlp};
 use super::policy::{decide, GaussianPolicy};
-use super::ppo::{actor_terms, run_epochs, value_loss, MinibatchLoss};
+use super::ppo::{policy_terms, run_epochs, value_loss, MinibatchLoss};
 use super::{
     ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
     UpdateStats,
@@ -109,16 +109,44 @@ impl Coordinator {
     }
 }
 
-/// Mean pool of a padded neighbourhood: (mean token `[N, T]`, mean action `[N, 2]`,
-/// count / M `[N, 1]`), zeros when there are no neighbours.
-fn pool(nb: &NeighbourTensors) -> (Tensor, Tensor, Tensor) {
-    let m = nb.mask.size()[1].max(1) as f64;
-    let mask = nb.mask.unsqueeze(-1);
-    let count = mask.sum_dim_intlist(&[1i64][..], false, Kind::Float);
-    let denom = count.clamp_min(1.0);
-    let tokens = (&nb.tokens * &mask).sum_dim_intlist(&[1i64][..], false, Kind::Float) / &denom;
-    let actions = (&nb.actions * &mask).sum_dim_intlist(&[1i64][..], false, Kind::Float) / &denom;
-    (tokens, actions, count / m)
+/// The domain s_i as V_tot and Q_tot see it: a mean pool of the padded neighbourhood.
+///
+/// It has no parameters, so an update pools the whole batch once and its minibatches take
+/// rows ([`DomainPool::rows`]) instead of re-pooling `[N, M, T]` tokens in every pass.
+#[derive(Debug)]
+pub struct DomainPool {
+    /// Mean neighbour token `[N, T]` (zeros without neighbours).
+    pub tokens: Tensor,
+    /// Mean neighbour action `[N, 2]` (zeros without neighbours).
+    pub actions: Tensor,
+    /// Neighbour count / M, `[N, 1]`.
+    pub count: Tensor,
+}
+
+impl DomainPool {
+    pub fn of(nb: &NeighbourTensors) -> Self {
+        let m = nb.mask.size()[1].max(1) as f64;
+        let mask = nb.mask.unsqueeze(-1);
+        let count = mask.sum_dim_intlist(&[1i64][..], false, Kind::Float);
+        let denom = count.clamp_min(1.0);
+        let tokens = (&nb.tokens * &mask).sum_dim_intlist(&[1i64][..], false, Kind::Float) / &denom;
+        let actions =
+            (&nb.actions * &mask).sum_dim_intlist(&[1i64][..], false, Kind::Float) / &denom;
+        Self {
+            tokens,
+            actions,
+            count: count / m,
+        }
+    }
+
+    /// The rows at `idx` (a minibatch).
+    pub fn rows(&self, idx: &Tensor) -> Self {
+        Self {
+            tokens: self.tokens.index_select(0, idx),
+            actions: self.actions.index_select(0, idx),
+            count: self.count.index_select(0, idx),
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -140,24 +168,29 @@ pub struct TracoNets {
 
 impl TracoNets {
     /// V_tot(s_i) from [o_i, pooled tokens, count].
-    pub fn v_tot_of(&self, obs: &Tensor, nb: &NeighbourTensors) -> Tensor {
-        let (tokens, _, count) = pool(nb);
+    pub fn v_tot_of(&self, obs: &Tensor, domain: &DomainPool) -> Tensor {
         self.v_tot
-            .forward(&Tensor::cat(&[obs.shallow_clone(), tokens, count], 1))
+            .forward(&Tensor::cat(
+                &[
+                    obs.shallow_clone(),
+                    domain.tokens.shallow_clone(),
+                    domain.count.shallow_clone(),
+                ],
+                1,
+            ))
             .squeeze_dim(-1)
     }
 
     /// Q_tot(s_i, a_i, a_-i) from [o_i, a_i, pooled tokens, pooled others' actions, count].
-    pub fn q_tot_of(&self, obs: &Tensor, own_action: &Tensor, nb: &NeighbourTensors) -> Tensor {
-        let (tokens, actions, count) = pool(nb);
+    pub fn q_tot_of(&self, obs: &Tensor, own_action: &Tensor, domain: &DomainPool) -> Tensor {
         self.q_tot
             .forward(&Tensor::cat(
                 &[
                     obs.shallow_clone(),
                     own_action.shallow_clone(),
-                    tokens,
-                    actions,
-                    count,
+                    domain.tokens.shallow_clone(),
+                    domain.actions.shallow_clone(),
+                    domain.count.shallow_clone(),
                 ],
                 1,
             ))
@@ -346,14 +379,14 @@ impl Learner for Traco {
             .map(|s| s.neighbour_actions.as_slice())
             .collect();
         let obs = self.obs(&states);
-        let nb = self.neighbourhoods(&states, Some(&nb_actions));
+        let domain = DomainPool::of(&self.neighbourhoods(&states, Some(&nb_actions)));
         let src_obs = self.obs(&sources);
         let src_nb = self.neighbourhoods(&sources, None);
         let taken =
             super::buffer::action_matrix(steps.iter().map(|s| &s.raw_action)).clamp(-1.0, 1.0);
         let boot: Vec<&AgentState> = rollout.bootstraps().into_iter().map(|(_, s)| s).collect();
         let boot_obs = self.obs(&boot);
-        let boot_nb = self.neighbourhoods(&boot, None);
+        let boot_domain = DomainPool::of(&self.neighbourhoods(&boot, None));
 
         // A^s: own reward, V_i(o_i) (eq. 7).
         let values = self.batch_values(|| self.nets.critic.forward(&obs).squeeze_dim(-1), n);
@@ -375,9 +408,9 @@ impl Learner for Traco {
             .iter()
             .map(|s| s.reward + s.neighbour_rewards.iter().sum::<f32>())
             .collect();
-        let v_tot = self.batch_values(|| self.nets.v_tot_of(&obs, &nb), n);
+        let v_tot = self.batch_values(|| self.nets.v_tot_of(&obs, &domain), n);
         let next_v_tot = rollout.bootstrap_values(
-            &self.batch_values(|| self.nets.v_tot_of(&boot_obs, &boot_nb), boot.len()),
+            &self.batch_values(|| self.nets.v_tot_of(&boot_obs, &boot_domain), boot.len()),
         );
         let (_, ret_tot) = gae_batch(&batch.spans, &r_tot, &v_tot, &next_v_tot, gamma, lambda);
         let mut q_target = vec![0f32; n];
@@ -403,7 +436,11 @@ impl Learner for Traco {
                         1,
                     ))
                     .clamp(-1.0, 1.0);
-                counterfactual_advantage(|a| self.nets.q_tot_of(&obs, a, &nb), &taken, &null_action)
+                counterfactual_advantage(
+                    |a| self.nets.q_tot_of(&obs, a, &domain),
+                    &taken,
+                    &null_action,
+                )
             }))
         } else {
             vec![0.0; n]
@@ -427,36 +464,35 @@ impl Learner for Traco {
                 mask: sel(&t.mask),
                 actions: sel(&t.actions),
             };
-            let (o, mb_nb, mb_src_nb) = (sel(&obs), sel_nb(&nb), sel_nb(&src_nb));
+            let (o, mb_domain, mb_src_nb) = (sel(&obs), domain.rows(idx), sel_nb(&src_nb));
             let z = nets.coordinator.orders(&sel(&src_obs), &mb_src_nb);
-            let actor_in = Tensor::cat(&[o.shallow_clone(), z.shallow_clone()], 1);
-            let (surrogate, entropy) = actor_terms(
+            let mu = nets
+                .actor
+                .mean(&Tensor::cat(&[o.shallow_clone(), z.shallow_clone()], 1));
+            let (surrogate, entropy) = policy_terms(
                 &cfg,
                 &nets.actor,
-                &actor_in,
+                &mu,
                 &sel(&batch.actions),
                 &sel(&batch.old_log_prob),
                 &sel(&adv_t),
             );
             let v = nets.critic.forward(&o).squeeze_dim(-1);
-            let vt = nets.v_tot_of(&o, &mb_nb);
+            let vt = nets.v_tot_of(&o, &mb_domain);
             let critics = value_loss(&v, &sel(&old_v), &sel(&ret_t), cfg.value_clip)
                 + value_loss(&vt, &sel(&old_v_tot), &sel(&ret_tot_t), cfg.value_clip);
             let (aux, aux_log) = if caf {
                 // Eq. (11): MSE of Q_tot towards r_tot + gamma V_tot(s_{t+1}).
-                let q = nets.q_tot_of(&o, &sel(&taken), &mb_nb);
+                let q = nets.q_tot_of(&o, &sel(&taken), &mb_domain);
                 let q_loss = (q - sel(&q_target_t)).square().mean(Kind::Float);
-                // Eq. (12): ascend Q_tot along dQ/dz, applied to the coordinator only.
-                let z_leaf = z.detach().set_requires_grad(true);
-                let a_mu = nets
-                    .actor
-                    .mean(&Tensor::cat(
-                        &[o.shallow_clone(), z_leaf.shallow_clone()],
-                        1,
-                    ))
-                    .clamp(-1.0, 1.0);
-                let q_of_z = nets.q_tot_of(&o, &a_mu, &mb_nb).sum(Kind::Float);
-                let dq_dz = Tensor::f_run_backward(&[q_of_z], &[&z_leaf], false, false)?.remove(0);
+                // Eq. (12): ascend Q_tot along dQ/dz, applied to the coordinator only. The
+                // policy mean above is mu(o, z) already: dQ/dz is taken through it (keeping
+                // the graph for the loss's backward) instead of a second actor pass on a
+                // detached copy of z; only z's gradient is computed, no weight gets one.
+                let q_of_z = nets
+                    .q_tot_of(&o, &mu.clamp(-1.0, 1.0), &mb_domain)
+                    .sum(Kind::Float);
+                let dq_dz = Tensor::f_run_backward(&[q_of_z], &[&z], true, false)?.remove(0);
                 let order_ascent = -(&z * dq_dz.detach())
                     .sum_dim_intlist(&[1i64][..], false, Kind::Float)
                     .mean(Kind::Float);
