@@ -7,7 +7,6 @@
 //! with SUMO; compare variants (threads, sizes) in the same run on the shared machine.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
@@ -118,7 +117,7 @@ fn main() {
                     agent,
                     episode: 0,
                     steps,
-                    end: TrajectoryEnd::Ongoing(Arc::new(s).as_ref().clone()),
+                    end: TrajectoryEnd::Ongoing(s),
                 })
                 .collect(),
             env_steps: STEPS,
