@@ -28,11 +28,13 @@ else
   say "installed: ${missing[*]}"
 fi
 
-if ! version=$(sumo --version 2>/dev/null | head -n 1); then
+# Read the whole output before taking its first line: `| head -n 1` could close the pipe
+# early, and under pipefail sumo's SIGPIPE would look like a failure.
+if ! version=$(sumo --version 2>/dev/null); then
   say "ERROR: 'sumo --version' failed after installation" >&2
   exit 1
 fi
-say "found ${version}"
+say "found ${version%%$'\n'*}"
 if [ ! -e /usr/lib/x86_64-linux-gnu/libtorch.so ] && [ ! -e /usr/lib/libtorch.so ] && ! ls /usr/lib/*/libtorch.so >/dev/null 2>&1; then
   say "ERROR: libtorch.so not found under /usr/lib after installing libtorch-dev" >&2
   exit 1
