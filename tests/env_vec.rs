@@ -8,7 +8,10 @@ use traco_sumo::env::api::{Action, AgentId};
 use traco_sumo::env::sumo::SumoEnvConfig;
 use traco_sumo::env::vec_env::VecEnv;
 
-fn run() -> Vec<Vec<(BTreeMap<AgentId, Vec<f32>>, BTreeMap<AgentId, f32>)>> {
+/// Per instance, per step: the observations and rewards.
+type Trajectories = Vec<Vec<(BTreeMap<AgentId, Vec<f32>>, BTreeMap<AgentId, f32>)>>;
+
+fn run() -> Trajectories {
     let mut c = SumoEnvConfig::for_net("sumo_nets/intersection.net.xml");
     c.num_agents = Some(8);
     let mut v = VecEnv::new(&c, 2, true).unwrap();

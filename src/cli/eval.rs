@@ -3,11 +3,13 @@
 //! generalisation curve (CSV and PNG).
 
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::Args;
 use traco_sumo::env::factory::build_envs;
 use traco_sumo::learn::checkpoint::write_atomically;
+use traco_sumo::learn::collector::{EpisodeObserver, ObservedStep, ObserverResult};
 use traco_sumo::learn::eval::{evaluate_checkpoint, evaluate_random, EvalReport};
 use traco_sumo::learn::plot::{generalisation_curve, GeneralisationPoint};
 use traco_sumo::learn::run::RunDir;
@@ -79,9 +81,12 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             args.episodes
         );
         let mut env = build_envs(&spec, 1)?.remove(0);
+        let mut progress = EvalProgress::new(args.episodes);
         let report = match &checkpoint {
-            Some(c) => evaluate_checkpoint(&mut env, c, shown, args.episodes, args.seed)?,
-            None => evaluate_random(&mut env, shown, args.episodes, args.seed)?,
+            Some(c) => {
+                evaluate_checkpoint(&mut env, c, shown, args.episodes, args.seed, &mut progress)?
+            }
+            None => evaluate_random(&mut env, shown, args.episodes, args.seed, &mut progress)?,
         };
         reports.push(report);
     }
@@ -145,4 +150,49 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         println!("wrote {}", png_path.display());
     }
     Ok(())
+}
+
+/// A progress line on stderr: at each episode's end and every few seconds in between.
+struct EvalProgress {
+    episodes: usize,
+    started: Instant,
+    last_line: Instant,
+    env_steps: u64,
+    finished_episodes: usize,
+}
+
+impl EvalProgress {
+    const EVERY: Duration = Duration::from_secs(5);
+
+    fn new(episodes: usize) -> Self {
+        let now = Instant::now();
+        EvalProgress {
+            episodes,
+            started: now,
+            last_line: now,
+            env_steps: 0,
+            finished_episodes: 0,
+        }
+    }
+}
+
+impl<E> EpisodeObserver<E> for EvalProgress {
+    fn after_step(&mut self, _env: &mut E, step: &ObservedStep<'_>) -> ObserverResult {
+        self.env_steps += 1;
+        if step.episode_done {
+            self.finished_episodes += 1;
+        }
+        if step.episode_done || self.last_line.elapsed() >= Self::EVERY {
+            self.last_line = Instant::now();
+            let rate = self.env_steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+            eprintln!(
+                "  episode {}/{} done, step {} of episode {}, {rate:.0} env steps/s",
+                self.finished_episodes,
+                self.episodes,
+                step.episode_step,
+                step.episode + 1
+            );
+        }
+        Ok(())
+    }
 }

@@ -112,8 +112,8 @@ pub enum AnyEnvError {
 /// Any of the environments this build can run.
 #[derive(Debug)]
 pub enum AnyEnv {
-    Synthetic(SyntheticTrack),
-    /// Boxed: the SUMO env carries its runtime, world and buffers.
+    Synthetic(Box<SyntheticTrack>),
+    /// Both boxed: the envs carry their worlds and buffers, the enum stays a pointer.
     Sumo(Box<SumoEnv>),
 }
 
@@ -143,7 +143,7 @@ fn build_synthetic(spec: &EnvSpec) -> Result<AnyEnv, FactoryError> {
         config.horizon = h;
         config.respawn_until = config.respawn_until.min(h * 3 / 4);
     }
-    Ok(AnyEnv::Synthetic(SyntheticTrack::new(config)))
+    Ok(AnyEnv::Synthetic(Box::new(SyntheticTrack::new(config))))
 }
 
 /// `count` SUMO-backed environments (each its own SUMO process), SUMO seeded `seed + k`.

@@ -53,6 +53,12 @@ pub trait EpisodeObserver<E> {
     }
 }
 
+/// An observer that does nothing (plain training and evaluation).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoObserver;
+
+impl<E> EpisodeObserver<E> for NoObserver {}
+
 /// What an [`EpisodeObserver`] may fail with.
 pub type ObserverResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
 

@@ -9,6 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::checkpoint;
+use super::collector::EpisodeObserver;
 use super::metrics::EpisodeMetrics;
 use super::trainer::evaluate;
 use super::{
@@ -156,11 +157,12 @@ pub fn evaluate_checkpoint<E: ParallelEnv>(
     agents: Option<usize>,
     episodes: usize,
     seed: u64,
+    observer: &mut dyn EpisodeObserver<E>,
 ) -> Result<EvalReport, LearnError> {
     let ckpt_config = checkpoint::load(path)?.meta.config()?;
     let mut learner = load_policy(path, env.observation_size())?;
     let radius = ckpt_config.neighbourhood.radius;
-    let metrics = evaluate(env, learner.as_mut(), episodes, seed, radius)?;
+    let metrics = evaluate(env, learner.as_mut(), episodes, seed, radius, observer)?;
     Ok(EvalReport::of(
         "deterministic",
         ckpt_config.algorithm.as_str(),
@@ -176,10 +178,11 @@ pub fn evaluate_random<E: ParallelEnv>(
     agents: Option<usize>,
     episodes: usize,
     seed: u64,
+    observer: &mut dyn EpisodeObserver<E>,
 ) -> Result<EvalReport, LearnError> {
     let mut learner = UniformPolicy::new();
     let radius = LearnConfig::default().neighbourhood.radius;
-    let metrics = evaluate(env, &mut learner, episodes, seed, radius)?;
+    let metrics = evaluate(env, &mut learner, episodes, seed, radius, observer)?;
     Ok(EvalReport::of("random", "random", agents, seed, metrics))
 }
 

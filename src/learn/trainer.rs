@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::buffer::Rollout;
 use super::checkpoint::{self, CheckpointMeta, RngState, FORMAT_VERSION};
-use super::collector::{CollectorCounters, RolloutCollector};
+use super::collector::{CollectorCounters, EpisodeObserver, NoObserver, RolloutCollector};
 use super::metrics::{EpisodeMetrics, MetricsSummary, ProgressRow};
 use super::{build_learner, ActMode, LearnConfig, LearnError, Learner};
 use crate::env::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, StepResult};
@@ -410,6 +410,7 @@ impl<E: ParallelEnv> Trainer<E> {
             episodes,
             seed,
             radius,
+            &mut NoObserver,
         );
         self.abandon_episodes();
         out
@@ -434,19 +435,28 @@ impl<E: ParallelEnv> Trainer<E> {
 
 /// Runs `episodes` episodes (seeds `seed`, `seed + 1`, ...) with the policy mean and
 /// returns per-episode metrics (success rate, safety, efficiency: SCENARIOS.md).
+/// `observer` sees every reset and step (e.g. a progress line; [`NoObserver`] for none).
 pub fn evaluate<E: ParallelEnv>(
     env: &mut E,
     learner: &mut dyn Learner,
     episodes: usize,
     seed: u64,
     radius: f32,
+    observer: &mut dyn EpisodeObserver<E>,
 ) -> Result<Vec<EpisodeMetrics>, LearnError> {
     let mut collector = RolloutCollector::new(seed, radius);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // Per-agent memory left from training (held orders, LCFs) must not leak into an
     // evaluation episode that reuses agent ids.
     learner.episode_reset();
-    let out = collector.run_episodes(env, learner, episodes, ActMode::Deterministic, &mut rng);
+    let out = collector.run_episodes_observed(
+        env,
+        learner,
+        episodes,
+        ActMode::Deterministic,
+        &mut rng,
+        observer,
+    );
     learner.episode_reset();
     out
 }
