@@ -107,6 +107,7 @@ fn resume_matches_with_several_envs() {
 
 #[test]
 fn resume_refuses_another_env_count() {
+    let _guard = TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let ckpt = dir.path().join("last.ckpt");
     let mut t = Trainer::with_envs(envs(2), config(AlgorithmName::Ippo)).unwrap();
@@ -118,6 +119,7 @@ fn resume_refuses_another_env_count() {
 
 #[test]
 fn several_envs_share_the_batch_and_count_all_steps() {
+    let _guard = TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
     let mut one = Trainer::with_envs(envs(1), config(AlgorithmName::Ippo)).unwrap();
     let mut three = Trainer::with_envs(envs(3), config(AlgorithmName::Ippo)).unwrap();
     let r1 = one.iterate().unwrap();
