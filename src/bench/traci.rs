@@ -46,6 +46,12 @@ pub struct TraciBenchResult {
     pub client_steps_per_s: f64,
     /// Every client run, steps/s.
     pub client_runs: Vec<f64>,
+    /// Best steps/s of our client with it and its SUMO pinned to one core (strict
+    /// request/reply: only one side works at a time, and on an idle machine a wake-up on
+    /// the other core costs more than sharing one).
+    pub client_one_core_steps_per_s: f64,
+    /// Every pinned client run, steps/s (empty where affinity could not be set).
+    pub client_one_core_runs: Vec<f64>,
     /// Best steps/s of SUMO alone (no client).
     pub sumo_alone_steps_per_s: f64,
     /// Every SUMO-alone run, steps/s.
@@ -158,6 +164,23 @@ pub fn run(config: &TraciBenchConfig) -> Result<TraciBenchResult, BenchError> {
         controlled = vehicle_steps;
         sumo_version = version;
     }
+    // The same client runs with this thread (and so the SUMO it starts) on CPU 0.
+    let mut client_one_core_runs = Vec::new();
+    if let Some(previous) = pin_to_cpu0() {
+        for _ in 0..repeats {
+            let run = runtime.block_on(client_run(&workload, config));
+            match run {
+                Ok((elapsed, _, _)) => {
+                    client_one_core_runs.push(config.steps as f64 / elapsed.as_secs_f64())
+                }
+                Err(e) => {
+                    restore_affinity(&previous);
+                    return Err(e);
+                }
+            }
+        }
+        restore_affinity(&previous);
+    }
     let mut sumo_alone_runs = Vec::new();
     for _ in 0..repeats {
         let elapsed = sumo_alone_run(&workload, config)?;
@@ -171,6 +194,8 @@ pub fn run(config: &TraciBenchConfig) -> Result<TraciBenchResult, BenchError> {
         repeats,
         client_steps_per_s: client,
         client_runs,
+        client_one_core_steps_per_s: best(&client_one_core_runs),
+        client_one_core_runs,
         sumo_alone_steps_per_s: alone,
         sumo_alone_runs,
         ratio: if alone > 0.0 { client / alone } else { 0.0 },
@@ -274,4 +299,31 @@ fn time_sumo(binary: &Path, workload: &Workload, end: f64) -> Result<Duration, B
         )));
     }
     Ok(start.elapsed())
+}
+
+/// Pins the calling thread to CPU 0 and returns its previous CPU set (None if the kernel
+/// refused). Children started from this thread inherit the pin.
+fn pin_to_cpu0() -> Option<libc::cpu_set_t> {
+    // SAFETY: cpu_set_t is plain data; sched_{get,set}affinity(0, ..) act on this thread
+    // with a correctly sized set.
+    unsafe {
+        let mut previous: libc::cpu_set_t = std::mem::zeroed();
+        let size = std::mem::size_of::<libc::cpu_set_t>();
+        if libc::sched_getaffinity(0, size, &mut previous) != 0 {
+            return None;
+        }
+        let mut one: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(0, &mut one);
+        if libc::sched_setaffinity(0, size, &one) != 0 {
+            return None;
+        }
+        Some(previous)
+    }
+}
+
+fn restore_affinity(previous: &libc::cpu_set_t) {
+    // SAFETY: as in pin_to_cpu0; `previous` came from sched_getaffinity.
+    unsafe {
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), previous);
+    }
 }

@@ -134,8 +134,9 @@ pub fn run(bench: Bench) -> anyhow::Result<()> {
             );
             let r = traci::run(&config)?;
             println!(
-                "traci client: {:.0} steps/s, SUMO alone: {:.0} steps/s, ratio {:.2} ({}, {} steps, best of {}, {} vehicle-steps controlled)",
+                "traci client: {:.0} steps/s ({:.0} with client and SUMO on one core), SUMO alone: {:.0} steps/s, ratio {:.2} ({}, {} steps, best of {}, {} vehicle-steps controlled)",
                 r.client_steps_per_s,
+                r.client_one_core_steps_per_s,
                 r.sumo_alone_steps_per_s,
                 r.ratio,
                 r.sumo_version,
