@@ -107,6 +107,17 @@ impl PlainNet {
         self.nodes.last_mut().expect("just pushed")
     }
 
+    /// A road along the x axis: node `n0` at x = 0 and `n1`, `n2`, ... at `xs`, each with a
+    /// [`JUNCTION_RADIUS`] so the lane-count changes between sections stay 1 m long
+    /// (netconvert's default 4 m would eat most of a 10 m taper edge).
+    pub fn straight_chain(&mut self, xs: impl IntoIterator<Item = f64>) {
+        self.node("n0", 0.0, 0.0, NodeType::Priority);
+        for (i, x) in xs.into_iter().enumerate() {
+            self.node(&format!("n{}", i + 1), x, 0.0, NodeType::Priority)
+                .radius = Some(JUNCTION_RADIUS);
+        }
+    }
+
     /// Adds a straight edge with `lanes` lanes.
     pub fn edge(&mut self, id: &str, from: &str, to: &str, lanes: u32) -> &mut PlainEdge {
         self.edges.push(PlainEdge {

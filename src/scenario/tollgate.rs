@@ -7,7 +7,7 @@
 //! exist (so the road keeps its full width) but are closed to every vehicle class:
 //! SUMO-driven vehicles never use them, and the scenario reads them as booth obstacles.
 
-use super::plain_xml::{NodeType, PlainNet, JUNCTION_RADIUS};
+use super::plain_xml::PlainNet;
 
 /// `(section, x where it ends, lane count)` for the eastbound direction, west to east.
 const SECTIONS: [(&str, f64, u32); 7] = [
@@ -27,13 +27,7 @@ pub const BOOTH_LANES: [u32; 4] = [1, 3, 5, 7];
 /// The plain network.
 pub fn plain() -> PlainNet {
     let mut net = PlainNet::default();
-    net.node("n0", 0.0, 0.0, NodeType::Priority);
-    for (i, (_, x, _)) in SECTIONS.iter().enumerate() {
-        // A 0.5 m radius keeps the lane-count changes 1 m long; netconvert's default (4 m)
-        // would eat most of each 10 m taper edge.
-        net.node(&format!("n{}", i + 1), *x, 0.0, NodeType::Priority)
-            .radius = Some(JUNCTION_RADIUS);
-    }
+    net.straight_chain(SECTIONS.iter().map(|(_, x, _)| *x));
     let last = SECTIONS.len();
     for (i, (name, _, lanes)) in SECTIONS.iter().enumerate() {
         let e = net.edge(
