@@ -21,7 +21,7 @@ use super::buffer::{AgentState, NeighbourState, Rollout, StepRecord, Trajectory,
 use super::metrics::EpisodeMetrics;
 use super::policy::clip_action;
 use super::{ActMode, LearnError, Learner};
-use crate::env::api::{Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv};
+use crate::env::api::{Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv, StepResult};
 
 /// Hooks into [`RolloutCollector::run_episodes_observed`]: what a replay or an export
 /// needs to see (decisions with their context, outcomes) and do (per-episode SUMO
@@ -78,6 +78,30 @@ pub struct ObservedStep<'a> {
     pub alive: &'a BTreeSet<AgentId>,
     /// True when this step ended the episode.
     pub episode_done: bool,
+}
+
+/// A step decided but not yet taken ([`RolloutCollector::decide`]).
+#[derive(Debug)]
+pub struct PendingStep {
+    /// The agents that act, in the env's order, and their decisions.
+    pub acting: Vec<AgentId>,
+    pub decisions: Vec<super::Decision>,
+    /// The clipped actions to step the env with.
+    pub actions: BTreeMap<AgentId, Action>,
+}
+
+/// What [`RolloutCollector::complete`] reports of a step.
+#[derive(Debug)]
+pub struct CompletedStep {
+    /// Agents that acted in the step.
+    pub agent_steps: usize,
+    /// The episode's seed and its steps including this one.
+    pub seed: u64,
+    pub episode_step: u64,
+    /// Agents that finished, with their outcomes; agents that appeared; agents alive after.
+    pub outcomes: Vec<(AgentId, Outcome)>,
+    pub born: Vec<AgentId>,
+    pub alive: BTreeSet<AgentId>,
 }
 
 /// Counters and position of a collector (saved in checkpoints).
@@ -145,6 +169,14 @@ impl RolloutCollector {
             )?;
             rollout.env_steps += 1;
         }
+        self.close_open_trajectories(&mut rollout)?;
+        Ok((rollout, finished))
+    }
+
+    /// Ends a rollout: the trajectories of the agents still alive go into it as
+    /// [`TrajectoryEnd::Ongoing`] (bootstrapped from their current state); the agents
+    /// continue in the next rollout.
+    pub fn close_open_trajectories(&mut self, rollout: &mut Rollout) -> Result<(), LearnError> {
         for (id, steps) in std::mem::take(&mut self.open) {
             if steps.is_empty() {
                 continue;
@@ -159,7 +191,7 @@ impl RolloutCollector {
                 end: TrajectoryEnd::Ongoing(state),
             });
         }
-        Ok((rollout, finished))
+        Ok(())
     }
 
     /// Runs `episodes` whole episodes in `mode` without recording steps (evaluation).
@@ -207,13 +239,39 @@ impl RolloutCollector {
         learner: &mut dyn Learner,
         observer: Option<&mut (dyn EpisodeObserver<E> + 'o)>,
     ) -> Result<(), LearnError> {
-        let seed = self.seed.wrapping_add(self.counters.episodes_started);
+        let seed = self.next_episode_seed();
         let mut observer = observer;
         if let Some(o) = observer.as_deref_mut() {
             o.before_reset(env, self.counters.episodes_started, seed)
                 .map_err(LearnError::Env)?;
         }
         let (obs, infos) = env.reset(seed).map_err(|e| LearnError::Env(Box::new(e)))?;
+        self.begin_episode(learner, seed, &obs, &infos)?;
+        if let Some(o) = observer {
+            let agents: Vec<AgentId> = self.seen.iter().cloned().collect();
+            o.episode_started(env, &agents).map_err(LearnError::Env)?;
+        }
+        Ok(())
+    }
+
+    /// True when the next step must reset the env first (no episode in progress).
+    pub fn needs_reset(&self) -> bool {
+        !self.in_episode
+    }
+
+    /// The seed of the next episode's reset.
+    pub fn next_episode_seed(&self) -> u64 {
+        self.seed.wrapping_add(self.counters.episodes_started)
+    }
+
+    /// Starts the episode whose reset (with `seed`) returned `obs` and `infos`.
+    pub fn begin_episode(
+        &mut self,
+        learner: &mut dyn Learner,
+        seed: u64,
+        obs: &BTreeMap<AgentId, Observation>,
+        infos: &BTreeMap<AgentId, AgentInfo>,
+    ) -> Result<(), LearnError> {
         if obs.is_empty() {
             return Err(LearnError::EnvContract(format!(
                 "reset(seed {seed}) returned no agents"
@@ -228,7 +286,7 @@ impl RolloutCollector {
         self.last_actions.clear();
         self.open.clear();
         let alive: BTreeSet<AgentId> = obs.keys().cloned().collect();
-        self.live = self.states_of(&alive, &alive, &obs, &infos)?;
+        self.live = self.states_of(&alive, &alive, obs, infos)?;
         self.seen = alive;
         self.episode = EpisodeMetrics {
             seed,
@@ -236,10 +294,6 @@ impl RolloutCollector {
             ..Default::default()
         };
         self.in_episode = true;
-        if let Some(o) = observer {
-            let agents: Vec<AgentId> = self.seen.iter().cloned().collect();
-            o.episode_started(env, &agents).map_err(LearnError::Env)?;
-        }
         Ok(())
     }
 
@@ -299,14 +353,48 @@ impl RolloutCollector {
         learner: &mut dyn Learner,
         mode: ActMode,
         rng: &mut ChaCha8Rng,
-        mut record: Option<&mut Rollout>,
+        record: Option<&mut Rollout>,
         finished_episodes: &mut Vec<EpisodeMetrics>,
         mut observer: Option<&mut (dyn EpisodeObserver<E> + 'o)>,
     ) -> Result<usize, LearnError> {
         if !self.in_episode {
             self.start_episode(env, learner, observer.as_deref_mut())?;
         }
-        let acting = env.agents();
+        let pending = self.decide(env.agents(), learner, mode, rng)?;
+        if let Some(o) = observer.as_deref_mut() {
+            o.before_step(env, &pending.acting, &pending.decisions)
+                .map_err(LearnError::Env)?;
+        }
+        let result = env
+            .step(&pending.actions)
+            .map_err(|e| LearnError::Env(Box::new(e)))?;
+        let alive: BTreeSet<AgentId> = env.agents().into_iter().collect();
+        let done = self.complete(pending, result, alive, learner, record, finished_episodes)?;
+        if let Some(o) = observer {
+            let step = ObservedStep {
+                episode: self.counters.episodes_started - 1,
+                seed: done.seed,
+                episode_step: done.episode_step,
+                finished: &done.outcomes,
+                born: &done.born,
+                alive: &done.alive,
+                episode_done: done.alive.is_empty(),
+            };
+            o.after_step(env, &step).map_err(LearnError::Env)?;
+        }
+        Ok(done.agent_steps)
+    }
+
+    /// The first half of a step: the learner decides for `acting` (the env's live agents,
+    /// in the env's order). The env is then stepped with [`PendingStep::actions`] (here or
+    /// on another thread) and the step finished with [`RolloutCollector::complete`].
+    pub fn decide(
+        &mut self,
+        acting: Vec<AgentId>,
+        learner: &mut dyn Learner,
+        mode: ActMode,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<PendingStep, LearnError> {
         let views = acting
             .iter()
             .map(|id| {
@@ -328,14 +416,30 @@ impl RolloutCollector {
             .zip(&decisions)
             .map(|(id, d)| (id.clone(), clip_action(d.raw_action)))
             .collect();
-        if let Some(o) = observer.as_deref_mut() {
-            o.before_step(env, &acting, &decisions)
-                .map_err(LearnError::Env)?;
-        }
-        let result = env
-            .step(&actions)
-            .map_err(|e| LearnError::Env(Box::new(e)))?;
+        Ok(PendingStep {
+            acting,
+            decisions,
+            actions,
+        })
+    }
 
+    /// The second half of a step: records the step's `result` (with `alive`, the env's
+    /// agents after it), closes the trajectories of the agents that finished and the
+    /// episode when nobody is left.
+    pub fn complete(
+        &mut self,
+        pending: PendingStep,
+        result: StepResult,
+        alive: BTreeSet<AgentId>,
+        learner: &mut dyn Learner,
+        mut record: Option<&mut Rollout>,
+        finished_episodes: &mut Vec<EpisodeMetrics>,
+    ) -> Result<CompletedStep, LearnError> {
+        let PendingStep {
+            acting,
+            decisions,
+            actions,
+        } = pending;
         let mut rewards = Vec::with_capacity(acting.len());
         for id in &acting {
             let r = *result.rewards.get(id).ok_or_else(|| {
@@ -351,7 +455,7 @@ impl RolloutCollector {
 
         // Record s_t, a_t, r_t with the neighbours' actions and rewards of this step.
         for ((id, d), &reward) in acting.iter().zip(decisions).zip(&rewards) {
-            let state = self.live.remove(id).expect("checked above");
+            let state = self.live.remove(id).expect("checked in decide");
             if let Some(_rollout) = record.as_deref_mut() {
                 let neighbour_actions = state
                     .neighbours
@@ -382,7 +486,6 @@ impl RolloutCollector {
             .iter()
             .filter(|id| flag(&result.terminations, id) || flag(&result.truncations, id))
             .collect();
-        let alive: BTreeSet<AgentId> = env.agents().into_iter().collect();
         for id in &acting {
             let is_done = done.contains(&id);
             if is_done && alive.contains(id) {
@@ -441,23 +544,19 @@ impl RolloutCollector {
         self.episode.length += 1;
         self.counters.env_steps += 1;
         self.counters.agent_steps += acting.len() as u64;
-        if let Some(o) = observer {
-            let step = ObservedStep {
-                episode: self.counters.episodes_started - 1,
-                seed: self.episode.seed,
-                episode_step: self.episode.length as u64,
-                finished: &outcomes,
-                born: &born,
-                alive: &alive,
-                episode_done: alive.is_empty(),
-            };
-            o.after_step(env, &step).map_err(LearnError::Env)?;
-        }
-        if alive.is_empty() {
+        let completed = CompletedStep {
+            agent_steps: acting.len(),
+            seed: self.episode.seed,
+            episode_step: self.episode.length as u64,
+            outcomes,
+            born,
+            alive,
+        };
+        if completed.alive.is_empty() {
             self.in_episode = false;
             self.counters.episodes_finished += 1;
             finished_episodes.push(std::mem::take(&mut self.episode));
         }
-        Ok(acting.len())
+        Ok(completed)
     }
 }

@@ -37,6 +37,7 @@ pub mod metrics;
 pub mod mfpo;
 pub mod nets;
 pub mod optim;
+pub mod parallel;
 pub mod plot;
 pub mod policy;
 pub mod ppo;

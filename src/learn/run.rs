@@ -486,7 +486,7 @@ pub struct TrainSession<E: ParallelEnv> {
     progress: ProgressWriter,
 }
 
-impl<E: ParallelEnv> TrainSession<E> {
+impl<E: ParallelEnv + Send> TrainSession<E> {
     /// Starts a new run in `dir` (which [`RunDir::create`] made): writes `config.toml`
     /// and the `progress.csv` header before any training, so an unwritable folder fails
     /// at once.

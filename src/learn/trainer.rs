@@ -16,6 +16,7 @@ use super::buffer::Rollout;
 use super::checkpoint::{self, CheckpointMeta, RngState, FORMAT_VERSION};
 use super::collector::{CollectorCounters, EpisodeObserver, NoObserver, RolloutCollector};
 use super::metrics::{EpisodeMetrics, MetricsSummary, ProgressRow};
+use super::parallel::collect_side_by_side;
 use super::{build_learner, ActMode, LearnConfig, LearnError, Learner};
 use crate::env::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, StepResult};
 
@@ -154,9 +155,10 @@ impl<E: ParallelEnv> ParallelEnv for Tagged<E> {
 
 /// A training run in progress, over K >= 1 environments stepped side by side.
 ///
-/// Each iteration collects `ceil(train_batch / K)` agent-steps from every env in turn
-/// (env 0 first), merges them into one rollout and runs one update. With K = 1 this is
-/// exactly the single-env trainer.
+/// Each iteration collects `ceil(train_batch / K)` agent-steps from every env, merges them
+/// into one rollout (env 0's trajectories first) and runs one update. With K > 1 the envs
+/// step side by side, each on a worker thread ([`collect_side_by_side`]); with K = 1 the
+/// env steps on the caller's thread.
 pub struct Trainer<E: ParallelEnv> {
     envs: Vec<Tagged<E>>,
     pub learner: Box<dyn Learner>,
@@ -168,7 +170,7 @@ pub struct Trainer<E: ParallelEnv> {
     timings: TrainTimings,
 }
 
-impl<E: ParallelEnv> Trainer<E> {
+impl<E: ParallelEnv + Send> Trainer<E> {
     /// A fresh run on one env (the config is resolved here).
     pub fn new(env: E, config: LearnConfig) -> Result<Self, LearnError> {
         Self::with_envs(vec![env], config)
@@ -303,14 +305,23 @@ impl<E: ParallelEnv> Trainer<E> {
     pub fn iterate(&mut self) -> Result<ProgressRow, LearnError> {
         let start = Instant::now();
         let per_env = self.config.ppo.train_batch.div_ceil(self.envs.len());
-        let mut rollout = Rollout::default();
-        let mut episodes = Vec::new();
-        for (env, collector) in self.envs.iter_mut().zip(&mut self.collectors) {
-            let (r, e) = collector.collect(env, self.learner.as_mut(), per_env, &mut self.rng)?;
-            rollout.trajectories.extend(r.trajectories);
-            rollout.env_steps += r.env_steps;
-            episodes.extend(e);
-        }
+        let (rollout, episodes) = if let [env] = self.envs.as_mut_slice() {
+            self.collectors[0].collect(env, self.learner.as_mut(), per_env, &mut self.rng)?
+        } else {
+            let (rollouts, episodes) = collect_side_by_side(
+                &mut self.envs,
+                &mut self.collectors,
+                self.learner.as_mut(),
+                per_env,
+                &mut self.rng,
+            )?;
+            let mut rollout = Rollout::default();
+            for r in rollouts {
+                rollout.trajectories.extend(r.trajectories);
+                rollout.env_steps += r.env_steps;
+            }
+            (rollout, episodes)
+        };
         let sampled = Instant::now();
         let stats = self.learner.update(&rollout, &mut self.rng)?;
         let done = Instant::now();
