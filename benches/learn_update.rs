@@ -56,6 +56,7 @@ fn median(mut xs: Vec<f64>) -> f64 {
 }
 
 fn main() {
+    traco_sumo::learn::blas::reexec_with_fast_kernel();
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| a != "--bench")
@@ -129,9 +130,10 @@ fn main() {
     update_ms.remove(0); // warm-up
     println!(
         "learn_update {algo} hidden [{hidden}, {hidden}], {threads} torch thread(s): act {:.2} ms / env step ({AGENTS} agents), \
-         update {:.0} ms / {} agent-steps (median of {reps})",
+         update {:.0} ms / {} agent-steps (median of {reps}; OpenBLAS kernel {})",
         median(act_ms),
         median(update_ms),
-        AGENTS * STEPS
+        AGENTS * STEPS,
+        traco_sumo::learn::blas::current_kernel().unwrap_or_else(|| "none".into())
     );
 }

@@ -31,11 +31,13 @@ pub fn run_bench_train(mut args: BenchTrainArgs) -> anyhow::Result<()> {
     let envs = build_envs(&spec, config.run.envs)?;
     let mut trainer = Trainer::with_envs(envs, config.learn.clone())?;
     eprintln!(
-        "bench train: {} on {}, {} env(s), {} warm-up iteration(s), then {steps} env steps",
+        "bench train: {} on {}, {} env(s), {} warm-up iteration(s), then {steps} env steps \
+         (OpenBLAS kernel: {})",
         config.learn.algorithm,
         spec.source.short_name(),
         config.run.envs,
-        args.warmup
+        args.warmup,
+        traco_sumo::learn::blas::current_kernel().unwrap_or_else(|| "none".into())
     );
     let t = trainer.bench(args.warmup, steps, &mut |_| {})?;
     let projected = t.projected_seconds(PROJECTED_STEPS);
@@ -68,6 +70,7 @@ pub fn run_bench_train(mut args: BenchTrainArgs) -> anyhow::Result<()> {
             "agent_steps_per_second": t.agent_steps_per_second(),
             "env_steps_per_second": t.env_steps_per_second(),
             "projected_seconds_1m_env_steps": projected,
+            "openblas_kernel": traco_sumo::learn::blas::current_kernel(),
         })
     );
     Ok(())

@@ -25,6 +25,7 @@
 //! | [`plot`] | learning and generalisation curves (PNG) |
 //! | [`eval`] | evaluation reports, the uniform random baseline |
 
+pub mod blas;
 pub mod buffer;
 pub mod checkpoint;
 pub mod collector;
@@ -192,7 +193,7 @@ pub fn build_learner(
     tch::manual_seed(config.seed as i64);
     if config.torch_threads > 0 {
         tch::set_num_threads(config.torch_threads);
-        limit_blas_threads(config.torch_threads);
+        blas::limit_threads(config.torch_threads);
     }
     Ok(match config.algorithm {
         AlgorithmName::Ippo => Box::new(ippo::Ippo::new(&config, obs_size)?),
@@ -202,25 +203,6 @@ pub fn build_learner(
             Box::new(traco::Traco::new(&config, obs_size)?)
         }
     })
-}
-
-/// Caps OpenBLAS's own thread pool at `threads`.
-///
-/// On Debian libtorch does its matrix products in OpenBLAS (pthread build), which sizes its
-/// pool to the cores when it loads and ignores `tch::set_num_threads`; `OPENBLAS_NUM_THREADS`
-/// is read only at load time, before `main`. With one torch thread the extra OpenBLAS worker
-/// spins in `sched_yield` between products, taking a core from SUMO (measured: 13% of the
-/// process's samples in `sched_yield` on 2 cores). A no-op when OpenBLAS is not loaded.
-fn limit_blas_threads(threads: i32) {
-    // SAFETY: dlsym with RTLD_DEFAULT only looks a symbol up; if found, it is OpenBLAS's
-    // `void openblas_set_num_threads(int)`, called with a positive count.
-    unsafe {
-        let sym = libc::dlsym(libc::RTLD_DEFAULT, c"openblas_set_num_threads".as_ptr());
-        if !sym.is_null() {
-            let set: extern "C" fn(libc::c_int) = std::mem::transmute(sym);
-            set(threads);
-        }
-    }
 }
 
 impl Model {
