@@ -1,11 +1,12 @@
 //! Each outcome forced on purpose on real SUMO, plus respawn, a killed SUMO and the lidar
 //! against hand-computed geometry.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use traco_sumo::env::api::{Action, AgentId, Outcome, ParallelEnv, StepResult};
 use traco_sumo::env::observation::ObservationLayout;
+use traco_sumo::env::metrics::EpisodeMetrics;
 use traco_sumo::env::sumo::{SumoEnv, SumoEnvConfig};
 
 /// A straight 200 m two-way road along +x with one 3.5 m lane per direction, and a
@@ -124,38 +125,266 @@ fn steering_right_leaves_the_road() {
     assert_eq!(r, -10.0);
 }
 
-#[test]
-fn rushing_through_the_toll_block_is_a_violation() {
+/// A scripted tollgate driver for one agent. It works in the frame of the toll block the
+/// agent drives towards (`s` along the direction of travel from the block's centre, `lat`
+/// to its left), steers onto the centre line of the open toll lane in line with its approach
+/// road, and holds `cruise` m/s, or `crawl` m/s from `CRAWL_LEAD` metres before the block
+/// until it has left it.
+struct TollDrive {
+    centre: (f64, f64),
+    forward: (f64, f64),
+    half_length: f64,
+    toll_edge: String,
+    /// Lateral offset of the open lane's centre line.
+    target_lat: f64,
+    cruise: f64,
+    crawl: Option<f64>,
+    control: SumoEnvConfig,
+    dt: f64,
+}
+
+/// Metres before the block where the crawl starts: braking from `cruise` to `crawl` at the
+/// default 4.5 m/s² takes under 7 m, so the whole block is crossed at the crawl speed.
+const CRAWL_LEAD: f64 = 12.0;
+
+impl TollDrive {
+    /// The drive for `id` just after a reset.
+    fn new(env: &SumoEnv, id: &AgentId, control: &SumoEnvConfig, cruise: f64) -> TollDrive {
+        let scenario = env.core().scenario();
+        let agent = env.core().agent(id).unwrap();
+        let heading = agent.body.heading();
+        let toll = scenario.toll.as_ref().expect("the tollgate has a toll zone");
+        // The block of the agent's direction: its heading points the way the agent drives.
+        let k = (0..toll.areas.len())
+            .find(|&k| (toll.areas[k].heading - heading).cos() > 0.9)
+            .expect("a toll block in the agent's direction");
+        let area = &toll.areas[k];
+        let mut drive = TollDrive {
+            centre: (area.centre.x, area.centre.y),
+            forward: (area.heading.cos(), area.heading.sin()),
+            half_length: area.length / 2.0,
+            toll_edge: toll.edges[k].clone(),
+            target_lat: 0.0,
+            cruise,
+            crawl: None,
+            control: control.clone(),
+            dt: scenario.step_length,
+        };
+        let spawn_edge = &scenario.spawn_roads[agent.route.0].edge;
+        let approach = scenario.network.edge(spawn_edge).unwrap();
+        let mid = |l: &traco_sumo::scenario::net::Lane| {
+            let p = l.shape[l.shape.len() / 2];
+            drive.frame(p.x, p.y).1
+        };
+        let road_lat =
+            approach.lanes.iter().map(mid).sum::<f64>() / approach.lanes.len() as f64;
+        let edge = scenario.network.edge(&drive.toll_edge).unwrap();
+        let open: Vec<f64> = edge.lanes.iter().filter(|l| l.allows_cars()).map(mid).collect();
+        assert!(
+            open.len() < edge.lanes.len(),
+            "booths close some of the toll lanes"
+        );
+        // The open lane nearest the approach road's middle: reachable without leaving
+        // the (narrower) approach road.
+        drive.target_lat = open
+            .into_iter()
+            .min_by(|a, b| (a - road_lat).abs().total_cmp(&(b - road_lat).abs()))
+            .unwrap();
+        drive
+    }
+
+    /// (along, left) coordinates of a point in the block's frame.
+    fn frame(&self, x: f64, y: f64) -> (f64, f64) {
+        let (dx, dy) = (x - self.centre.0, y - self.centre.1);
+        let (fx, fy) = self.forward;
+        (dx * fx + dy * fy, -dx * fy + dy * fx)
+    }
+
+    /// Metres the agent's centre is right of the open lane's centre line (+) or left (-).
+    fn lat_error(&self, agent: &traco_sumo::env::sumo::agent::Agent) -> f64 {
+        let c = agent.body.center();
+        self.target_lat - self.frame(c.x, c.y).1
+    }
+
+    fn action(&self, agent: &traco_sumo::env::sumo::agent::Agent) -> Action {
+        let c = agent.body.center();
+        let s = self.frame(c.x, c.y).0;
+        let lat_error = self.lat_error(agent);
+        let before_block = s < -self.half_length;
+        let speed = if before_block && lat_error.abs() > ALIGNED {
+            // SUMO moves a car sideways far slower than it drives (see ALIGN_SPEED): roll
+            // slowly until it is on the open lane, so it never reaches a booth off-centre.
+            ALIGN_SPEED.min(self.cruise)
+        } else {
+            match self.crawl {
+                Some(v) if s > -self.half_length - CRAWL_LEAD && s <= self.half_length => v,
+                _ => self.cruise,
+            }
+        };
+        // Inverses of the env's action scaling (src/env/sumo/control.rs): the largest
+        // action that does not overshoot the wanted speed or lateral offset.
+        let dv = speed - agent.speed;
+        let lon = if dv >= 0.0 {
+            dv / (self.control.max_acceleration * self.dt)
+        } else {
+            dv / (self.control.max_deceleration * self.dt)
+        };
+        let steer = lat_error / (self.control.max_lateral_speed * self.dt);
+        [lon.clamp(-1.0, 1.0) as f32, steer.clamp(-1.0, 1.0) as f32]
+    }
+}
+
+/// Lateral distance from the open lane's centre line that counts as on it, m: the booths
+/// leave 0.82 m on either side of a centred car (3.5 m lane, 1.852 m car).
+const ALIGNED: f64 = 0.15;
+/// Speed while still moving onto the open lane, m/s. Full lateral action moves the car
+/// only about 0.4 m/s sideways in SUMO (0.04 m per step, measured with this drive; SUMO's
+/// sub-lane model brakes the sideways motion to stop at each step's 0.1 m target), so a
+/// 3.5 m lane change takes about 9 s: under 20 m at this speed, about the room between
+/// the approach road's last spawn slots and the block (the tests check that the car only
+/// ever drove on open toll lanes).
+const ALIGN_SPEED: f64 = 2.0;
+
+/// One tollgate agent, no respawn: the episode is that agent's drive.
+fn lone_tollgate_agent() -> (SumoEnv, SumoEnvConfig) {
     let mut c = SumoEnvConfig::for_net("sumo_nets/tollgate.net.xml");
     c.num_agents = Some(1);
-    let mut env = SumoEnv::new(c).unwrap();
-    // Straight ahead, a car on a lane that leads into a booth hits it (a crash, as it
-    // should); the others pass the block in about 1 s and violate the 3 s rule.
-    let mut violations = 0;
-    for seed in 0..8 {
-        env.reset(seed).unwrap();
-        let id = env.agents()[0].clone();
-        let (o, r, _) = run_until_done(&mut env, &id, |_| [1.0, 0.0], 400);
-        assert!(
-            matches!(o, Outcome::TollViolation | Outcome::Crash),
-            "seed {seed}: {o:?}"
-        );
-        assert_eq!(r, -10.0);
-        if o == Outcome::TollViolation {
-            violations += 1;
-            break;
+    c.respawn = false;
+    (SumoEnv::new(c.clone()).unwrap(), c)
+}
+
+/// What a scripted drive saw: outcome, final reward, steps the centre was in the toll block
+/// (by the env's tracker) and the lanes driven inside the block.
+struct TollRun {
+    outcome: Outcome,
+    reward: f32,
+    steps_inside: u32,
+    block_lanes: BTreeSet<String>,
+}
+
+fn drive_through_the_toll(env: &mut SumoEnv, drive: &TollDrive, id: &AgentId) -> TollRun {
+    let mut block_lanes = BTreeSet::new();
+    let mut steps_inside = 0;
+    for _ in 0..1000 {
+        let a = all(env, |i| drive.action(env.core().agent(i).unwrap()));
+        let r = env.step(&a).unwrap();
+        // The state SUMO reported this step; a successful car is gone at once, so the
+        // tracker's count is kept from the steps before.
+        if let Some(agent) = env.core().agent(id) {
+            if agent.road_id == drive.toll_edge {
+                block_lanes.insert(agent.lane_id.clone());
+            }
+            steps_inside = agent.toll.as_ref().unwrap().steps_inside();
+        }
+        if let Some(outcome) = r.infos[id].outcome {
+            return TollRun {
+                outcome,
+                reward: r.rewards[id],
+                steps_inside,
+                block_lanes,
+            };
         }
     }
-    assert!(violations > 0, "no seed gave a toll violation");
-    let m = {
-        // The episode is over (one agent, respawn on, but keep stepping until it ends).
-        while !env.agents().is_empty() {
-            let a = all(&env, |_| [1.0, 0.0]);
-            env.step(&a).unwrap();
-        }
-        env.last_episode_metrics().cloned()
-    };
-    assert!(m.is_some_and(|m| m.toll_violations >= 1));
+    panic!("{id} did not finish in 1000 steps");
+}
+
+/// Steps on with the drive until the episode is over (the failed car lingers first).
+fn finish_episode(env: &mut SumoEnv, drive: &TollDrive) -> EpisodeMetrics {
+    while !env.agents().is_empty() {
+        let a = all(env, |i| drive.action(env.core().agent(i).unwrap()));
+        env.step(&a).unwrap();
+    }
+    env.last_episode_metrics().cloned().expect("the episode ended")
+}
+
+/// True when every lane driven in the block is open to cars (no booth on it): the drive's
+/// only possible fault is then its speed.
+fn only_open_lanes(env: &SumoEnv, run: &TollRun) -> bool {
+    let net = &env.core().scenario().network;
+    !run.block_lanes.is_empty()
+        && run
+            .block_lanes
+            .iter()
+            .all(|lane| net.lane(lane).is_some_and(|l| l.allows_cars()))
+}
+
+/// Seeds whose spawns cover both directions and at least one lane change (both checked).
+const TOLL_SEEDS: std::ops::Range<u64> = 0..4;
+
+#[test]
+fn rushing_through_an_open_toll_lane_is_a_violation() {
+    let (mut env, control) = lone_tollgate_agent();
+    let min_stay = env.core().scenario().toll.as_ref().unwrap().min_stay_steps;
+    let top_speed = env.core().scenario().vehicle.max_speed;
+    let mut blocks = BTreeSet::new();
+    let mut widest_move: f64 = 0.0;
+    for seed in TOLL_SEEDS {
+        env.reset(seed).unwrap();
+        let id = env.agents()[0].clone();
+        // Full throttle (up to the car's top speed) once on the open lane's centre line.
+        let drive = TollDrive::new(&env, &id, &control, top_speed);
+        blocks.insert(drive.toll_edge.clone());
+        widest_move = widest_move.max(drive.lat_error(env.core().agent(&id).unwrap()).abs());
+        let run = drive_through_the_toll(&mut env, &drive, &id);
+        assert_eq!(
+            run.outcome,
+            Outcome::TollViolation,
+            "seed {seed}: {} steps in the block on {:?}",
+            run.steps_inside,
+            run.block_lanes
+        );
+        assert_eq!(run.reward, -10.0, "seed {seed}");
+        assert!(
+            run.steps_inside >= 1 && run.steps_inside < min_stay,
+            "seed {seed}: {} steps inside",
+            run.steps_inside
+        );
+        assert!(only_open_lanes(&env, &run), "seed {seed}: {:?}", run.block_lanes);
+        let m = finish_episode(&mut env, &drive);
+        assert_eq!(
+            (m.spawned, m.successes, m.toll_violations),
+            (1, 0, 1),
+            "seed {seed}"
+        );
+    }
+    assert_eq!(blocks.len(), 2, "both directions driven: {blocks:?}");
+    // Some car started a lane away from the open lane: the steering was needed and worked.
+    assert!(widest_move > 2.0, "largest lateral move {widest_move:.2} m");
+}
+
+#[test]
+fn crawling_through_the_toll_block_is_no_violation() {
+    let (mut env, control) = lone_tollgate_agent();
+    let toll = env.core().scenario().toll.clone().unwrap();
+    for seed in TOLL_SEEDS {
+        env.reset(seed).unwrap();
+        let id = env.agents()[0].clone();
+        let mut drive = TollDrive::new(&env, &id, &control, 8.0);
+        // Under the toll speed limit: 10 m at 2 m/s is 50 steps, over the 30 required.
+        drive.crawl = Some(2.0);
+        assert!(drive.crawl.unwrap() < toll.speed_limit);
+        let run = drive_through_the_toll(&mut env, &drive, &id);
+        assert_eq!(
+            run.outcome,
+            Outcome::Success,
+            "seed {seed}: {} steps in the block on {:?}",
+            run.steps_inside,
+            run.block_lanes
+        );
+        assert_eq!(run.reward, 10.0, "seed {seed}");
+        assert!(
+            run.steps_inside >= toll.min_stay_steps,
+            "seed {seed}: only {} steps inside",
+            run.steps_inside
+        );
+        assert!(only_open_lanes(&env, &run), "seed {seed}: {:?}", run.block_lanes);
+        let m = finish_episode(&mut env, &drive);
+        assert_eq!(
+            (m.spawned, m.successes, m.toll_violations),
+            (1, 1, 0),
+            "seed {seed}"
+        );
+    }
 }
 
 #[test]
