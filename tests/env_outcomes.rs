@@ -5,8 +5,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use traco_sumo::env::api::{Action, AgentId, Outcome, ParallelEnv, StepResult};
-use traco_sumo::env::observation::ObservationLayout;
 use traco_sumo::env::metrics::EpisodeMetrics;
+use traco_sumo::env::observation::ObservationLayout;
 use traco_sumo::env::sumo::{SumoEnv, SumoEnvConfig};
 
 /// A straight 200 m two-way road along +x with one 3.5 m lane per direction, and a
@@ -153,7 +153,10 @@ impl TollDrive {
         let scenario = env.core().scenario();
         let agent = env.core().agent(id).unwrap();
         let heading = agent.body.heading();
-        let toll = scenario.toll.as_ref().expect("the tollgate has a toll zone");
+        let toll = scenario
+            .toll
+            .as_ref()
+            .expect("the tollgate has a toll zone");
         // The block of the agent's direction: its heading points the way the agent drives.
         let k = (0..toll.areas.len())
             .find(|&k| (toll.areas[k].heading - heading).cos() > 0.9)
@@ -176,10 +179,14 @@ impl TollDrive {
             let p = l.shape[l.shape.len() / 2];
             drive.frame(p.x, p.y).1
         };
-        let road_lat =
-            approach.lanes.iter().map(mid).sum::<f64>() / approach.lanes.len() as f64;
+        let road_lat = approach.lanes.iter().map(mid).sum::<f64>() / approach.lanes.len() as f64;
         let edge = scenario.network.edge(&drive.toll_edge).unwrap();
-        let open: Vec<f64> = edge.lanes.iter().filter(|l| l.allows_cars()).map(mid).collect();
+        let open: Vec<f64> = edge
+            .lanes
+            .iter()
+            .filter(|l| l.allows_cars())
+            .map(mid)
+            .collect();
         assert!(
             open.len() < edge.lanes.len(),
             "booths close some of the toll lanes"
@@ -294,7 +301,9 @@ fn finish_episode(env: &mut SumoEnv, drive: &TollDrive) -> EpisodeMetrics {
         let a = all(env, |i| drive.action(env.core().agent(i).unwrap()));
         env.step(&a).unwrap();
     }
-    env.last_episode_metrics().cloned().expect("the episode ended")
+    env.last_episode_metrics()
+        .cloned()
+        .expect("the episode ended")
 }
 
 /// True when every lane driven in the block is open to cars (no booth on it): the drive's
@@ -339,7 +348,11 @@ fn rushing_through_an_open_toll_lane_is_a_violation() {
             "seed {seed}: {} steps inside",
             run.steps_inside
         );
-        assert!(only_open_lanes(&env, &run), "seed {seed}: {:?}", run.block_lanes);
+        assert!(
+            only_open_lanes(&env, &run),
+            "seed {seed}: {:?}",
+            run.block_lanes
+        );
         let m = finish_episode(&mut env, &drive);
         assert_eq!(
             (m.spawned, m.successes, m.toll_violations),
@@ -377,7 +390,11 @@ fn crawling_through_the_toll_block_is_no_violation() {
             "seed {seed}: only {} steps inside",
             run.steps_inside
         );
-        assert!(only_open_lanes(&env, &run), "seed {seed}: {:?}", run.block_lanes);
+        assert!(
+            only_open_lanes(&env, &run),
+            "seed {seed}: {:?}",
+            run.block_lanes
+        );
         let m = finish_episode(&mut env, &drive);
         assert_eq!(
             (m.spawned, m.successes, m.toll_violations),
