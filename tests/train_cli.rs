@@ -1,5 +1,6 @@
-//! The `train`, `eval` and `bench train` commands end to end on the synthetic env: run
-//! folder contents, resume, evaluation outputs and error messages.
+//! The `train`, `eval` and `bench train` commands end to end: run folder contents, resume,
+//! evaluation outputs and error messages on the synthetic env, and every algorithm trained,
+//! checkpointed, resumed and evaluated on each of the four SUMO scenarios.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -252,66 +253,202 @@ fn errors_are_clear() {
     assert_eq!(std::fs::read(&file).unwrap(), b"x");
 }
 
+/// The five learners the issue names; every one must run on every scenario.
+const ALGORITHMS: [&str; 5] = ["ippo", "mfpo", "copo", "traco", "traco-nocaf"];
+
+/// Env steps of the first `train` and the total after `train --resume`.
+const FIRST_STEPS: u64 = 40;
+const RESUMED_STEPS: u64 = 80;
+/// Shorter than `FIRST_STEPS`, so SUMO finishes at least one episode in the first run.
+const HORIZON: u64 = 30;
+
 /// A few iterations on a real SUMO scenario: small batches, few agents, short episodes.
-fn sumo_config(net: &str, algo: &str) -> String {
+/// `train_batch` 48 agent-steps is about 8 env steps with 6 agents, so a 40-step run has
+/// several iterations (rows), and `checkpoint_every = 1` numbers a checkpoint per iteration.
+fn sumo_config(net: &str, algo: &str, agents: usize) -> String {
     format!(
         r#"
 [run]
-steps = 60
+steps = {FIRST_STEPS}
 checkpoint_every = 1
-plot_every = 1
+plot_every = 100
 
 [env]
 net = "{net}"
-agents = 6
-horizon = 40
+agents = {agents}
+horizon = {HORIZON}
 
 [learn]
 algorithm = "{algo}"
 seed = 5
 
 [learn.ppo]
-train_batch = 96
-minibatch = 48
-epochs = 2
+train_batch = 48
+minibatch = 24
+epochs = 1
 
 [learn.network]
-hidden = [16, 16]
+hidden = [8, 8]
+
+[learn.copo]
+meta_iterations = 1
+
+[learn.traco]
+order_dim = 4
+heads = 2
+attention_dim = 8
 "#
     )
 }
 
-#[test]
-fn every_algorithm_trains_on_a_real_sumo_scenario_and_evaluates() {
-    let net = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/sumo_nets/intersection.net.xml"
+/// Runs the binary and returns (stdout, stderr), failing with its stderr if it fails.
+fn ok_with_stderr(args: &[&str]) -> (String, String) {
+    let out = run(args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{args:?} failed:\n{stderr}");
+    (String::from_utf8_lossy(&out.stdout).into_owned(), stderr)
+}
+
+fn column(rows: &[Vec<String>], k: usize) -> Vec<u64> {
+    rows.iter().map(|r| r[k].parse().unwrap()).collect()
+}
+
+/// For each of the five algorithms on `scenario`: train, check the run folder, resume,
+/// evaluate. One call per scenario, so the four scenarios run as parallel tests.
+fn five_algorithms_train_resume_and_evaluate_on(scenario: &str, agents: usize) {
+    let net = format!(
+        "{}/sumo_nets/{scenario}.net.xml",
+        env!("CARGO_MANIFEST_DIR")
     );
     let tmp = tempfile::tempdir().unwrap();
-    for algo in ["ippo", "mfpo", "copo", "traco", "traco-nocaf"] {
+    for algo in ALGORITHMS {
+        let what = format!("{algo} on {scenario}");
         let dir = tmp.path().join(algo);
         std::fs::create_dir_all(&dir).unwrap();
-        let cfg = write_config(&dir, &sumo_config(net, algo));
-        let out = dir.join("run");
-        ok(&["train", "--config", &cfg, "--out", out.to_str().unwrap()]);
-        let rows = progress_rows(&out);
-        assert!(rows.len() >= 2, "{algo}: {} progress rows", rows.len());
-        // env steps grow row by row and reach the requested 60 (SUMO really stepped).
-        let env_steps: Vec<u64> = rows.iter().map(|r| r[1].parse().unwrap()).collect();
+        let cfg = write_config(&dir, &sumo_config(&net, algo, agents));
+        let run_dir = dir.join("run");
+        let r = run_dir.to_str().unwrap();
+
+        let (_, stderr) = ok_with_stderr(&["train", "--config", &cfg, "--out", r]);
+        // The trainer names the env it built: the scenario's SUMO net, not the synthetic track.
+        assert!(
+            stderr.contains(&format!("training {algo} on {scenario}")),
+            "{what}:\n{stderr}"
+        );
+        let rows = progress_rows(&run_dir);
+        assert!(rows.len() >= 2, "{what}: {} progress rows", rows.len());
+        let env_steps = column(&rows, 1);
         assert!(
             env_steps.windows(2).all(|w| w[0] < w[1]),
-            "{algo}: {env_steps:?}"
+            "{what}: env steps {env_steps:?}"
         );
-        assert!(*env_steps.last().unwrap() >= 60, "{algo}: {env_steps:?}");
-        assert!(out.join("checkpoints/last.ckpt").is_file(), "{algo}");
+        assert!(
+            *env_steps.last().unwrap() >= FIRST_STEPS,
+            "{what}: {env_steps:?}"
+        );
+        // SUMO stepped several agents per env step, and ended an episode at the horizon.
+        let agent_steps = *column(&rows, 2).last().unwrap();
+        assert!(
+            agent_steps > *env_steps.last().unwrap(),
+            "{what}: {agent_steps} agent steps in {env_steps:?} env steps"
+        );
+        let episodes = *column(&rows, 3).last().unwrap();
+        assert!(
+            episodes >= 1,
+            "{what}: no episode ended in {env_steps:?} steps"
+        );
+        assert!(run_dir.join("checkpoints/last.ckpt").is_file(), "{what}");
+        assert!(
+            run_dir.join("checkpoints/iter-000001.ckpt").is_file(),
+            "{what}"
+        );
+
+        let steps = RESUMED_STEPS.to_string();
+        let (_, stderr) = ok_with_stderr(&["train", "--resume", r, "--steps", &steps]);
+        assert!(
+            stderr.contains(&format!(
+                "({} of {RESUMED_STEPS} env steps done)",
+                env_steps.last().unwrap()
+            )),
+            "{what}: resume starts where the run stopped:\n{stderr}"
+        );
+        let resumed = progress_rows(&run_dir);
+        assert!(resumed.len() > rows.len(), "{what}: no new rows");
+        assert_eq!(&resumed[..rows.len()], &rows[..], "{what}: old rows kept");
+        for (i, row) in resumed.iter().enumerate() {
+            assert_eq!(row[0], (i + 1).to_string(), "{what}: iterations continue");
+        }
+        let resumed_steps = column(&resumed, 1);
+        assert!(
+            resumed_steps.windows(2).all(|w| w[0] < w[1]),
+            "{what}: {resumed_steps:?}"
+        );
+        assert!(
+            *resumed_steps.last().unwrap() >= RESUMED_STEPS,
+            "{what}: {resumed_steps:?}"
+        );
+        // Checkpoint numbering continues with the iterations.
+        let last_numbered = format!("checkpoints/iter-{:06}.ckpt", resumed.len());
+        assert!(
+            run_dir.join(&last_numbered).is_file(),
+            "{what}: {last_numbered}"
+        );
+
+        let (table, stderr) = ok_with_stderr(&["eval", "--run", r, "--episodes", "1"]);
+        assert!(
+            stderr.contains(&format!("on {scenario} with {agents} agents")),
+            "{what}:\n{stderr}"
+        );
+        // The table's row for this policy: name, agents, episodes, ...
+        let row: Vec<&str> = table
+            .lines()
+            .find(|l| l.starts_with(&format!("{algo} ")))
+            .unwrap_or_else(|| panic!("{what}: no {algo} row in\n{table}"))
+            .split_whitespace()
+            .collect();
+        assert_eq!(
+            row[1..3],
+            [agents.to_string(), "1".to_string()],
+            "{what}: {table}"
+        );
+        let json: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(run_dir.join("eval-last-s1000000.json")).unwrap(),
+        )
+        .unwrap();
+        let result = &json["results"][0];
+        assert_eq!(result["algorithm"], algo, "{what}");
+        assert_eq!(result["policy"], "deterministic", "{what}");
+        assert_eq!(result["episodes"], 1, "{what}");
+        assert_eq!(result["agents"], agents, "{what}");
+        // The reset put every agent into SUMO (the parking lot has a space for each of 6).
+        assert!(
+            result["spawned"].as_u64().unwrap() >= agents as u64,
+            "{what}: {result}"
+        );
+        let success = result["success_rate"]["mean"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&success), "{what}: {result}");
     }
-    // The last run evaluates with the deterministic policy on SUMO, and resumes.
-    let run = tmp.path().join("traco-nocaf/run");
-    let table = ok(&["eval", "--run", run.to_str().unwrap(), "--episodes", "1"]);
-    assert!(table.contains("success"), "{table}");
-    let before = progress_rows(&run).len();
-    ok(&["train", "--resume", run.to_str().unwrap(), "--steps", "120"]);
-    assert!(progress_rows(&run).len() > before);
+}
+
+#[test]
+fn every_algorithm_trains_resumes_and_evaluates_on_the_bottleneck() {
+    five_algorithms_train_resume_and_evaluate_on("bottleneck", 6);
+}
+
+#[test]
+fn every_algorithm_trains_resumes_and_evaluates_on_the_tollgate() {
+    five_algorithms_train_resume_and_evaluate_on("tollgate", 6);
+}
+
+/// 6 agents: the lot has 8 spaces, and every car from outside needs a free one.
+#[test]
+fn every_algorithm_trains_resumes_and_evaluates_on_the_parking_lot() {
+    five_algorithms_train_resume_and_evaluate_on("parking", 6);
+}
+
+#[test]
+fn every_algorithm_trains_resumes_and_evaluates_on_the_intersection() {
+    five_algorithms_train_resume_and_evaluate_on("intersection", 6);
 }
 
 #[test]
