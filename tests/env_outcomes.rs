@@ -236,7 +236,11 @@ impl TollDrive {
         } else {
             dv / (self.control.max_deceleration * self.dt)
         };
-        let steer = lat_error / (self.control.max_lateral_speed * self.dt);
+        // Sideways at most STEER_RATIO of the forward speed: SUMO turns the car along its
+        // motion, and a steeper move swings the rear out across a lane border or a booth.
+        let lateral_speed =
+            (lat_error / self.dt).clamp(-STEER_RATIO * agent.speed, STEER_RATIO * agent.speed);
+        let steer = lateral_speed / self.control.max_lateral_speed;
         [lon.clamp(-1.0, 1.0) as f32, steer.clamp(-1.0, 1.0) as f32]
     }
 }
@@ -244,13 +248,13 @@ impl TollDrive {
 /// Lateral distance from the open lane's centre line that counts as on it, m: the booths
 /// leave 0.82 m on either side of a centred car (3.5 m lane, 1.852 m car).
 const ALIGNED: f64 = 0.15;
-/// Speed while still moving onto the open lane, m/s. Full lateral action moves the car
-/// only about 0.4 m/s sideways in SUMO (0.04 m per step, measured with this drive; SUMO's
-/// sub-lane model brakes the sideways motion to stop at each step's 0.1 m target), so a
-/// 3.5 m lane change takes about 9 s: under 20 m at this speed, about the room between
-/// the approach road's last spawn slots and the block (the tests check that the car only
-/// ever drove on open toll lanes).
-const ALIGN_SPEED: f64 = 2.0;
+/// Speed while still moving onto the open lane, m/s: with [`STEER_RATIO`] the car moves
+/// 0.8 m/s sideways, so a 3.5 m lane change takes under 5 s, under 20 m: about the room
+/// between the approach road's last spawn slots and the block (the tests check that the car
+/// only ever drove on open toll lanes).
+const ALIGN_SPEED: f64 = 4.0;
+/// Largest sideways speed as a share of the forward speed (a heading of about 11 degrees).
+const STEER_RATIO: f64 = 0.2;
 
 /// One tollgate agent, no respawn: the episode is that agent's drive.
 fn lone_tollgate_agent() -> (SumoEnv, SumoEnvConfig) {
@@ -519,4 +523,52 @@ fn forward_lidar_ray_reads_the_gap_to_the_car_ahead() {
     }
     assert!(checked >= 3, "only {checked} seeds put the cars in line");
     let _ = PathBuf::new();
+}
+
+/// A full lateral action moves the car `max_lateral_speed x dt` sideways in every step (the
+/// spec's control), not less: SUMO's own lateral limits of the vType must not act. With
+/// SUMO's defaults (lcAccelLat 1 m/s^2) the car moved 0.04 m per step instead of 0.1 m.
+///
+/// On the bottleneck's 4-lane entry road, away from its outer lanes: a sideways move turns
+/// the car (SUMO reports the heading of its motion), so near a road border the swinging
+/// rear would leave the road.
+#[test]
+fn a_full_lateral_action_moves_the_car_its_whole_step_sideways() {
+    let mut c = SumoEnvConfig::for_net("sumo_nets/bottleneck.net.xml");
+    c.num_agents = Some(1);
+    let per_step = c.max_lateral_speed * 0.1;
+    let mut env = SumoEnv::new(c).unwrap();
+    let mut checked = 0;
+    for seed in 0..8 {
+        env.reset(seed).unwrap();
+        let id = env.agents()[0].clone();
+        let lane = env.core().agent(&id).unwrap().lane_index;
+        if !(1..=2).contains(&lane) {
+            continue; // an outer lane
+        }
+        for _ in 0..15 {
+            env.step(&all(&env, |_| [1.0, 0.0])).unwrap();
+        }
+        let pos_lat = |env: &SumoEnv| env.core().agent(&id).unwrap().pos_lat;
+        for direction in [1.0f32, 1.0, 1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, 1.0] {
+            let before = pos_lat(&env);
+            let r = env.step(&all(&env, |_| [0.0, direction])).unwrap();
+            assert!(
+                r.infos[&id].outcome.is_none(),
+                "seed {seed}: {:?}",
+                r.infos[&id].outcome
+            );
+            let moved = pos_lat(&env) - before;
+            let want = f64::from(direction) * per_step;
+            assert!(
+                (moved - want).abs() < 0.01,
+                "seed {seed}, lateral action {direction}: moved {moved:.4} m, expected {want:.4} m"
+            );
+        }
+        checked += 1;
+    }
+    assert!(
+        checked >= 2,
+        "only {checked} seed(s) spawned on a middle lane"
+    );
 }

@@ -13,6 +13,11 @@ use super::Scenario;
 /// Lateral resolution: a quarter of the 3.5 m lane, so each lane has exactly 4 sub-lanes.
 pub const LATERAL_RESOLUTION: &str = "0.875";
 
+/// The agents' vType caps on lateral speed (m/s) and acceleration (m/s^2): far above any
+/// sensible `max_lateral_speed`, so the env's own bound is the one that acts.
+pub const LATERAL_SPEED_CAP: &str = "10";
+pub const LATERAL_ACCEL_CAP: &str = "100";
+
 /// The simulation options every scenario runs with, in `.sumocfg` order:
 /// `(section, option, value)`.
 pub const SIM_OPTIONS: &[(&str, &str, &str)] = &[
@@ -76,6 +81,12 @@ pub fn write_additional(dir: &Path, name: &str, scenario: &Scenario) -> Result<(
                 .with_attribute(("width", v.width.to_string().as_str()))
                 .with_attribute(("maxSpeed", v.max_speed.to_string().as_str()))
                 .with_attribute(("speedDev", "0"))
+                // SUMO must not limit the agents' sideways motion: the env's action already
+                // bounds it (max lateral speed x step per changeSublane). With SUMO's
+                // defaults (lcAccelLat 1 m/s^2) a 0.1 m sub-lane change per 0.1 s step
+                // moved the car only 0.04 m (0.4 m/s instead of 1 m/s).
+                .with_attribute(("maxSpeedLat", LATERAL_SPEED_CAP))
+                .with_attribute(("lcAccelLat", LATERAL_ACCEL_CAP))
                 .write_empty()?;
             let mut poly =
                 |id: &str, kind: &str, color: &str, fill: bool, layer: &str, r: &OrientedRect| {
