@@ -192,6 +192,10 @@ pub struct Progress {
     start: Instant,
     start_steps: u64,
     last_line: Option<Instant>,
+    /// The success rate of the latest iteration in which episodes ended, and the episode
+    /// count then: most iterations end no episode, and their row's 0 would mislead.
+    recent_success: Option<f64>,
+    episodes_seen: u64,
 }
 
 impl Progress {
@@ -214,15 +218,25 @@ impl Progress {
             start: Instant::now(),
             start_steps: done,
             last_line: None,
+            recent_success: None,
+            episodes_seen: 0,
         }
     }
 
     pub fn update(&mut self, row: &ProgressRow) {
         let rate = (row.env_steps.saturating_sub(self.start_steps)) as f64
             / self.start.elapsed().as_secs_f64().max(1e-9);
+        if row.episodes > self.episodes_seen {
+            self.recent_success = Some(row.success_rate);
+            self.episodes_seen = row.episodes;
+        }
+        let success = match self.recent_success {
+            Some(r) => format!("{r:.3}"),
+            None => "-".to_string(),
+        };
         let msg = format!(
-            "{rate:.0} steps/s | success {:.3} | reward {:.3}",
-            row.success_rate, row.mean_reward
+            "{rate:.0} steps/s | success {success} (last episodes) | reward {:.3}",
+            row.mean_reward
         );
         match &self.bar {
             Some(bar) => {
