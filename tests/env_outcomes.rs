@@ -321,6 +321,28 @@ fn only_open_lanes(env: &SumoEnv, run: &TollRun) -> bool {
             .all(|lane| net.lane(lane).is_some_and(|l| l.allows_cars()))
 }
 
+/// The drive used open toll lanes only, and its episode counted `(spawned, successes,
+/// toll violations)` once it was over.
+fn check_lanes_and_episode(
+    env: &mut SumoEnv,
+    drive: &TollDrive,
+    run: &TollRun,
+    seed: u64,
+    counts: (u64, u64, u64),
+) {
+    assert!(
+        only_open_lanes(env, run),
+        "seed {seed}: {:?}",
+        run.block_lanes
+    );
+    let m = finish_episode(env, drive);
+    assert_eq!(
+        (m.spawned, m.successes, m.toll_violations),
+        counts,
+        "seed {seed}"
+    );
+}
+
 /// Seeds whose spawns cover both directions and at least one lane change (both checked).
 const TOLL_SEEDS: std::ops::Range<u64> = 0..4;
 
@@ -352,17 +374,7 @@ fn rushing_through_an_open_toll_lane_is_a_violation() {
             "seed {seed}: {} steps inside",
             run.steps_inside
         );
-        assert!(
-            only_open_lanes(&env, &run),
-            "seed {seed}: {:?}",
-            run.block_lanes
-        );
-        let m = finish_episode(&mut env, &drive);
-        assert_eq!(
-            (m.spawned, m.successes, m.toll_violations),
-            (1, 0, 1),
-            "seed {seed}"
-        );
+        check_lanes_and_episode(&mut env, &drive, &run, seed, (1, 0, 1));
     }
     assert_eq!(blocks.len(), 2, "both directions driven: {blocks:?}");
     // Some car started a lane away from the open lane: the steering was needed and worked.
@@ -394,17 +406,7 @@ fn crawling_through_the_toll_block_is_no_violation() {
             "seed {seed}: only {} steps inside",
             run.steps_inside
         );
-        assert!(
-            only_open_lanes(&env, &run),
-            "seed {seed}: {:?}",
-            run.block_lanes
-        );
-        let m = finish_episode(&mut env, &drive);
-        assert_eq!(
-            (m.spawned, m.successes, m.toll_violations),
-            (1, 1, 0),
-            "seed {seed}"
-        );
+        check_lanes_and_episode(&mut env, &drive, &run, seed, (1, 1, 0));
     }
 }
 
