@@ -382,4 +382,102 @@ mod tests {
             "theta -90 deg -> -A_nei"
         );
     }
+
+    /// A rollout of 20 agents x 30 steps where each agent's neighbourhood reward is the
+    /// opposite of its own (its one neighbour gets -3 r_i, so r_N = -r_i), and the global
+    /// reward follows either the neighbourhood or the individual one.
+    fn opposed_rollout(copo: &mut Copo, global_follows_neighbourhood: bool) -> Rollout {
+        use crate::learn::buffer::{NeighbourState, StepRecord, Trajectory, TrajectoryEnd};
+        use rand::{Rng, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let ids: Vec<AgentId> = (0..20).map(|i| AgentId(format!("a{i}"))).collect();
+        let mut steps: Vec<Vec<StepRecord>> = vec![Vec::new(); ids.len()];
+        let mut last = Vec::new();
+        for _ in 0..30 {
+            let states: Vec<AgentState> = ids
+                .iter()
+                .enumerate()
+                .map(|(i, _)| AgentState {
+                    obs: (0..4).map(|_| rng.gen_range(0.0..1.0)).collect(),
+                    neighbours: vec![NeighbourState {
+                        id: ids[(i + 1) % ids.len()].clone(),
+                        obs: vec![0.5; 4],
+                        relative_position: [5.0, 0.0],
+                        distance: 5.0,
+                        last_action: [0.0, 0.0],
+                    }],
+                })
+                .collect();
+            let views: Vec<(&AgentId, &AgentState)> = ids.iter().zip(&states).collect();
+            let decisions = copo.act(&views, ActMode::Sample, &mut rng).unwrap();
+            for ((k, s), d) in states.iter().enumerate().zip(decisions) {
+                let r: f32 = rng.gen_range(-5.0..5.0);
+                let r_nei = -r; // (r + (-3 r)) / 2
+                steps[k].push(StepRecord {
+                    state: s.clone(),
+                    context: d.context,
+                    raw_action: d.raw_action,
+                    log_prob: d.log_prob,
+                    reward: r,
+                    neighbour_actions: vec![[0.0, 0.0]],
+                    neighbour_rewards: vec![-3.0 * r],
+                    global_reward: if global_follows_neighbourhood {
+                        r_nei
+                    } else {
+                        r
+                    },
+                });
+            }
+            last = states;
+        }
+        Rollout {
+            trajectories: ids
+                .into_iter()
+                .zip(steps)
+                .zip(last)
+                .map(|((agent, steps), s)| Trajectory {
+                    agent,
+                    episode: 0,
+                    steps,
+                    end: TrajectoryEnd::Ongoing(s),
+                })
+                .collect(),
+            env_steps: 30,
+        }
+    }
+
+    /// The meta-gradient moves the LCF mean towards the advantage that agrees with the
+    /// global objective: up (towards the neighbourhood, theta -> 90 degrees) when the global
+    /// reward is the neighbourhood's, down (towards -A_N = A_I) when it is the individual one.
+    #[test]
+    fn the_meta_gradient_moves_the_lcf_towards_the_global_objective() {
+        use rand::SeedableRng;
+        let mut mus = Vec::new();
+        for global_follows_neighbourhood in [true, false] {
+            let mut c = LearnConfig {
+                algorithm: AlgorithmName::Copo,
+                ..Default::default()
+            };
+            c.network.hidden = vec![16];
+            c.ppo.minibatch = 200;
+            c.copo.meta_learning_rate = 1e-2;
+            tch::manual_seed(3);
+            let mut copo = Copo::new(&c.resolve().unwrap(), 4).unwrap();
+            assert_eq!(copo.lcf_distribution().0, 0.0);
+            let rollout = opposed_rollout(&mut copo, global_follows_neighbourhood);
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            copo.update(&rollout, &mut rng).unwrap();
+            mus.push(copo.lcf_distribution().0);
+        }
+        assert!(
+            mus[0] > 0.0,
+            "global = neighbourhood reward: mu {:.4} should rise",
+            mus[0]
+        );
+        assert!(
+            mus[1] < 0.0,
+            "global = own reward: mu {:.4} should fall",
+            mus[1]
+        );
+    }
 }
