@@ -12,7 +12,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use traco_sumo::env::api::AgentId;
-use traco_sumo::learn::buffer::{NeighbourState, StepRecord, Trajectory, TrajectoryEnd};
+use traco_sumo::learn::buffer::{NeighbourState, StepRecord};
 use traco_sumo::learn::{build_learner, ActMode, AgentState, AlgorithmName, LearnConfig, Rollout};
 
 const OBS: usize = 156;
@@ -110,19 +110,8 @@ fn main() {
             }
             last = states;
         }
-        let rollout = Rollout {
-            trajectories: steps
-                .into_iter()
-                .zip(last)
-                .map(|((agent, steps), s)| Trajectory {
-                    agent,
-                    episode: 0,
-                    steps,
-                    end: TrajectoryEnd::Ongoing(s),
-                })
-                .collect(),
-            env_steps: STEPS,
-        };
+        let trajectories = steps.into_iter().zip(last).map(|((a, t), s)| (a, t, s));
+        let rollout = Rollout::of_ongoing(trajectories, STEPS);
         let t = Instant::now();
         learner.update(&rollout, &mut rng).expect("update");
         update_ms.push(t.elapsed().as_secs_f64() * 1e3);

@@ -105,7 +105,11 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         session.env_steps(),
         session.config.run.steps
     );
-    let mut progress = Progress::new(session.config.run.steps, session.env_steps());
+    let mut progress = Progress::new(
+        session.config.run.steps,
+        session.env_steps(),
+        session.episodes(),
+    );
     while !session.finished() {
         let row = session
             .iterate()
@@ -199,7 +203,8 @@ pub struct Progress {
 }
 
 impl Progress {
-    pub fn new(total: u64, done: u64) -> Self {
+    /// A bar up to `total` env steps, `done` of them (and `episodes` episodes) already run.
+    pub fn new(total: u64, done: u64, episodes: u64) -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::new(total);
             bar.set_style(
@@ -219,7 +224,7 @@ impl Progress {
             start_steps: done,
             last_line: None,
             recent_success: None,
-            episodes_seen: 0,
+            episodes_seen: episodes,
         }
     }
 

@@ -96,6 +96,26 @@ pub struct Rollout {
 }
 
 impl Rollout {
+    /// A rollout of one episode (0) in which every agent is still alive at the end: one
+    /// `(agent, steps, current state)` trajectory each, bootstrapped from that state.
+    pub fn of_ongoing(
+        trajectories: impl IntoIterator<Item = (AgentId, Vec<StepRecord>, AgentState)>,
+        env_steps: usize,
+    ) -> Rollout {
+        Rollout {
+            trajectories: trajectories
+                .into_iter()
+                .map(|(agent, steps, state)| Trajectory {
+                    agent,
+                    episode: 0,
+                    steps,
+                    end: TrajectoryEnd::Ongoing(state),
+                })
+                .collect(),
+            env_steps,
+        }
+    }
+
     /// Number of agent-steps.
     pub fn agent_steps(&self) -> usize {
         self.trajectories.iter().map(|t| t.steps.len()).sum()

@@ -387,7 +387,7 @@ mod tests {
     /// opposite of its own (its one neighbour gets -3 r_i, so r_N = -r_i), and the global
     /// reward follows either the neighbourhood or the individual one.
     fn opposed_rollout(copo: &mut Copo, global_follows_neighbourhood: bool) -> Rollout {
-        use crate::learn::buffer::{NeighbourState, StepRecord, Trajectory, TrajectoryEnd};
+        use crate::learn::buffer::{NeighbourState, StepRecord};
         use rand::{Rng, SeedableRng};
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let ids: Vec<AgentId> = (0..20).map(|i| AgentId(format!("a{i}"))).collect();
@@ -430,20 +430,12 @@ mod tests {
             }
             last = states;
         }
-        Rollout {
-            trajectories: ids
-                .into_iter()
-                .zip(steps)
-                .zip(last)
-                .map(|((agent, steps), s)| Trajectory {
-                    agent,
-                    episode: 0,
-                    steps,
-                    end: TrajectoryEnd::Ongoing(s),
-                })
-                .collect(),
-            env_steps: 30,
-        }
+        let trajectories = ids
+            .into_iter()
+            .zip(steps)
+            .zip(last)
+            .map(|((a, t), s)| (a, t, s));
+        Rollout::of_ongoing(trajectories, 30)
     }
 
     /// The meta-gradient moves the LCF mean towards the advantage that agrees with the
