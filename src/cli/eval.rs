@@ -1,5 +1,5 @@
-//! `traco-sumo eval`: evaluate a run's policy (deterministic: the policy mean) or the
-//! uniform random baseline; print a table, write JSON, and with several `--agents` the
+//! `traco-sumo eval`: evaluate a run's policy (deterministic: the policy mean) or a
+//! scripted baseline (random, idle, cruise:V), on a run's environment or a net; print a table, write JSON, and with several `--agents` the
 //! generalisation curve (CSV and PNG).
 
 use std::path::PathBuf;
@@ -10,16 +10,21 @@ use clap::Args;
 use traco_sumo::env::factory::build_envs;
 use traco_sumo::learn::checkpoint::write_atomically;
 use traco_sumo::learn::collector::{EpisodeObserver, ObservedStep, ObserverResult};
-use traco_sumo::learn::eval::{evaluate_checkpoint, evaluate_random, EvalReport};
+use traco_sumo::learn::eval::{evaluate_baseline, evaluate_checkpoint, Baseline, EvalReport};
 use traco_sumo::learn::plot::{generalisation_curve, GeneralisationPoint};
 use traco_sumo::learn::run::RunDir;
 
-/// Evaluate a trained policy (or a random baseline) on the run's environment.
+use super::train::ConfigArgs;
+
+/// Evaluate a trained policy or a scripted baseline.
 #[derive(Debug, Args)]
 pub struct EvalArgs {
-    /// The run folder.
-    #[arg(long)]
-    pub run: PathBuf,
+    /// The run folder (its environment, its last checkpoint, and where the JSON goes).
+    #[arg(long, required_unless_present = "net")]
+    pub run: Option<PathBuf>,
+    /// Evaluate on this network instead of a run's (a baseline needs no run folder).
+    #[arg(long, conflicts_with = "run")]
+    pub net: Option<String>,
     /// Agent counts to evaluate at, e.g. `10,20,30,40` (default: the run's).
     #[arg(long, value_delimiter = ',')]
     pub agents: Vec<usize>,
@@ -31,11 +36,19 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 1_000_000)]
     pub seed: u64,
     /// The checkpoint to evaluate (default: RUN/checkpoints/last.ckpt).
-    #[arg(long, conflicts_with = "random")]
+    #[arg(long, conflicts_with_all = ["baseline", "random"])]
     pub checkpoint: Option<PathBuf>,
-    /// Evaluate the uniform random policy instead (the baseline).
-    #[arg(long)]
+    /// Evaluate a scripted baseline instead: `random` (uniform actions), `idle` (stand
+    /// still) or `cruise:V` (hold V m/s, no lateral action).
+    #[arg(long, value_name = "NAME")]
+    pub baseline: Option<String>,
+    /// Same as `--baseline random`.
+    #[arg(long, hide = true, conflicts_with = "baseline")]
     pub random: bool,
+    /// Where to write the JSON report (default: RUN/eval-<what>-s<seed>.json, or
+    /// ./eval-<baseline>-s<seed>.json with --net).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 pub fn run(args: EvalArgs) -> anyhow::Result<()> {
@@ -44,23 +57,44 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         args.agents.iter().all(|&a| a > 0),
         "--agents values must be >= 1"
     );
-    let dir = RunDir::open(&args.run)?;
-    let config = dir.read_config()?;
-    let checkpoint = if args.random {
-        None
-    } else {
-        Some(match &args.checkpoint {
+    let baseline: Option<Baseline> = match (&args.baseline, args.random) {
+        (Some(name), _) => Some(name.parse()?),
+        (None, true) => Some(Baseline::Random),
+        (None, false) => None,
+    };
+    let dir = args.run.as_deref().map(RunDir::open).transpose()?;
+    let config = match (&dir, &args.net) {
+        (Some(d), _) => d.read_config()?,
+        (None, Some(net)) => {
+            anyhow::ensure!(
+                baseline.is_some(),
+                "--net without --run evaluates a baseline: add --baseline NAME ({})",
+                Baseline::NAMES
+            );
+            ConfigArgs {
+                net: Some(net.clone()),
+                ..Default::default()
+            }
+            .resolve()?
+        }
+        (None, None) => anyhow::bail!("give --run RUN or --net NET"),
+    };
+    let checkpoint = match (&baseline, &dir) {
+        (Some(_), _) => None,
+        (None, Some(dir)) => Some(match &args.checkpoint {
             Some(c) if c.is_file() => c.clone(),
             Some(c) => anyhow::bail!("checkpoint {} does not exist", c.display()),
             None => dir.require_last_checkpoint()?,
-        })
+        }),
+        (None, None) => unreachable!("--net requires a baseline (checked above)"),
     };
-    let tag = match &checkpoint {
-        None => "random".to_string(),
-        Some(c) => c
+    let tag = match (&checkpoint, &baseline) {
+        (_, Some(b)) => b.to_string().replace(':', "-"),
+        (Some(c), None) => c
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "checkpoint".into()),
+        (None, None) => "checkpoint".into(),
     };
     let counts: Vec<Option<usize>> = if args.agents.is_empty() {
         vec![None]
@@ -82,19 +116,38 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         );
         let mut env = build_envs(&spec, 1)?.remove(0);
         let mut progress = EvalProgress::new(args.episodes);
-        let report = match &checkpoint {
-            Some(c) => {
+        let report = match (&checkpoint, baseline) {
+            (_, Some(b)) => {
+                let gauge = env.speed_gauge();
+                evaluate_baseline(
+                    &mut env,
+                    b,
+                    gauge,
+                    shown,
+                    args.episodes,
+                    args.seed,
+                    &mut progress,
+                )?
+            }
+            (Some(c), None) => {
                 evaluate_checkpoint(&mut env, c, shown, args.episodes, args.seed, &mut progress)?
             }
-            None => evaluate_random(&mut env, shown, args.episodes, args.seed, &mut progress)?,
+            (None, None) => unreachable!("a checkpoint or a baseline"),
         };
         reports.push(report);
     }
     print!("{}", EvalReport::table(&reports));
 
-    let json_path = dir.root().join(format!("eval-{tag}-s{}.json", args.seed));
+    let out_dir = dir
+        .as_ref()
+        .map_or_else(|| PathBuf::from("."), |d| d.root().to_path_buf());
+    let json_path = args
+        .out
+        .clone()
+        .unwrap_or_else(|| out_dir.join(format!("eval-{tag}-s{}.json", args.seed)));
     let json = serde_json::json!({
-        "run": dir.root(),
+        "run": dir.as_ref().map(|d| d.root()),
+        "net": config.env.net,
         "checkpoint": checkpoint,
         "seed": args.seed,
         "episodes": args.episodes,
@@ -120,7 +173,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             })
             .collect();
         let stem = format!("generalization-{tag}-s{}", args.seed);
-        let csv_path = dir.root().join(format!("{stem}.csv"));
+        let csv_path = out_dir.join(format!("{stem}.csv"));
         let mut csv = String::from(
             "agents,episodes,success_rate,success_std,safety,safety_std,efficiency,efficiency_std\n",
         );
@@ -139,7 +192,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         }
         write_atomically(&csv_path, csv.as_bytes())
             .with_context(|| format!("writing {}", csv_path.display()))?;
-        let png_path = dir.root().join(format!("{stem}.png"));
+        let png_path = out_dir.join(format!("{stem}.png"));
         let title = format!(
             "{tag} ({}) on {}",
             reports[0].algorithm,

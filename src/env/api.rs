@@ -79,6 +79,38 @@ pub struct StepResult {
 }
 
 /// What `reset` returns: the first observations and infos, keyed by agent.
+/// How a scripted driver reads its own speed from an observation, and what a longitudinal
+/// action does: the scripted baselines (`eval --baseline cruise:V`) hold a speed with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedGauge {
+    /// Index of the speed value in the observation.
+    pub index: usize,
+    /// The value there is speed / `max_speed`.
+    pub max_speed: f64,
+    /// A longitudinal action a >= 0 accelerates by a x `max_acceleration`, a < 0 brakes by
+    /// a x `max_deceleration` (m/s²), for one step of `dt` seconds.
+    pub max_acceleration: f64,
+    pub max_deceleration: f64,
+    pub dt: f64,
+}
+
+impl SpeedGauge {
+    /// The longitudinal action that brings the speed read from `obs` to `target` m/s in
+    /// one step, or as close as the limits allow.
+    pub fn action_towards(&self, obs: &[f32], target: f64) -> f32 {
+        let v = obs
+            .get(self.index)
+            .map_or(0.0, |&x| x as f64 * self.max_speed);
+        let dv = (target - v) / self.dt;
+        let a = if dv >= 0.0 {
+            dv / self.max_acceleration
+        } else {
+            dv / self.max_deceleration
+        };
+        a.clamp(-1.0, 1.0) as f32
+    }
+}
+
 pub type ResetOutput = (BTreeMap<AgentId, Observation>, BTreeMap<AgentId, AgentInfo>);
 
 /// The parallel multi-agent environment interface that learners drive.

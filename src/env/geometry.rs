@@ -272,6 +272,22 @@ pub(crate) fn ray_box_local(ox: f64, oy: f64, dx: f64, dy: f64, hx: f64, hy: f64
     }
 }
 
+/// Index pairs `(i, j)`, `i < j`, of the rectangles that overlap or touch.
+pub fn overlapping_pairs<'a>(
+    rects: impl IntoIterator<Item = &'a OrientedRect>,
+) -> Vec<(usize, usize)> {
+    let rects: Vec<&OrientedRect> = rects.into_iter().collect();
+    let mut out = Vec::new();
+    for i in 0..rects.len() {
+        for j in i + 1..rects.len() {
+            if rects[i].overlaps(rects[j]) {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}
+
 /// A vehicle's body, built from what SUMO reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VehicleBody {
@@ -500,6 +516,16 @@ impl Polyline {
             walked += len;
         }
         best
+    }
+
+    /// True when `p` lies before the polyline's start or after its end: its projection on
+    /// the first (last) segment's line falls outside the polyline. A road boundary says
+    /// nothing about such points (they are in the junction before or after the edge).
+    pub fn is_beyond_ends(&self, p: &Point2<f64>) -> bool {
+        let n = self.points.len();
+        let (a, b) = (self.points[0], self.points[1]);
+        let (y, z) = (self.points[n - 2], self.points[n - 1]);
+        (p - a).dot(&(b - a)) < 0.0 || (p - z).dot(&(z - y)) > 0.0
     }
 
     /// Signed distance from `p`: positive to the left of the direction of travel along the

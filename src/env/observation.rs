@@ -175,6 +175,12 @@ impl ObservationLayout {
             .collect()
     }
 
+    /// Index of the speed value (speed / max speed): after the edge values and the
+    /// heading error.
+    pub fn speed_index(&self) -> usize {
+        self.edge_values() + 1
+    }
+
     /// Total length of the observation vector.
     pub fn size(&self) -> usize {
         FIXED_EGO_VALUES

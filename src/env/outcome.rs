@@ -140,11 +140,15 @@ impl RoadBounds<'_> {
     }
 
     /// True when any corner of the body lies beyond either boundary: the body has crossed
-    /// (or touches across) a road edge.
+    /// (or touches across) a road edge. Corners before the edge's start or after its end
+    /// do not count: they are in the junction (a car that has just left a turn still has
+    /// its rear there, rotated against the new edge, and the boundaries' extensions would
+    /// call that out of road; README "Environment").
     pub fn body_crosses(&self, body: &OrientedRect) -> bool {
-        body.corners()
-            .iter()
-            .any(|c| self.left.signed_distance(c) > 0.0 || self.right.signed_distance(c) < 0.0)
+        body.corners().iter().any(|c| {
+            (self.left.signed_distance(c) > 0.0 && !self.left.is_beyond_ends(c))
+                || (self.right.signed_distance(c) < 0.0 && !self.right.is_beyond_ends(c))
+        })
     }
 }
 

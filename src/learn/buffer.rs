@@ -8,6 +8,7 @@
 
 use tch::{Kind, Tensor};
 
+use super::policy::ActionDist;
 use super::ActorContext;
 use crate::env::api::{AgentId, Observation};
 
@@ -44,6 +45,8 @@ pub struct StepRecord {
     pub raw_action: [f32; 2],
     /// log pi_old(a_t | ...), of the unclipped sample.
     pub log_prob: f32,
+    /// The Gaussian a_t was drawn from (for the KL penalty).
+    pub dist: ActionDist,
     /// The agent's own reward r_t.
     pub reward: f32,
     /// The actions (as sent) of `state.neighbours` in this step, aligned with them.
@@ -267,6 +270,9 @@ pub struct CommonBatch {
     pub actions: Tensor,
     /// `[N]` log pi_old(a_t).
     pub old_log_prob: Tensor,
+    /// `[N, 2]` mean and log standard deviation of pi_old at each step.
+    pub old_mean: Tensor,
+    pub old_log_std: Tensor,
     /// Own rewards r_t.
     pub rewards: Vec<f32>,
     /// Trajectory spans into the flat order.
@@ -280,9 +286,21 @@ impl CommonBatch {
         Self {
             actions: action_matrix(steps.iter().map(|s| &s.raw_action)),
             old_log_prob: Tensor::of_slice(&steps.iter().map(|s| s.log_prob).collect::<Vec<_>>()),
+            old_mean: action_matrix(steps.iter().map(|s| &s.dist.mean)),
+            old_log_std: action_matrix(steps.iter().map(|s| &s.dist.log_std)),
             rewards: steps.iter().map(|s| s.reward).collect(),
             spans: rollout.spans(),
             len: steps.len(),
+        }
+    }
+
+    /// The behaviour policy's rows at `idx` (a minibatch).
+    pub fn behaviour(&self, idx: &Tensor) -> super::ppo::Behaviour {
+        super::ppo::Behaviour {
+            actions: rows(&self.actions, idx),
+            log_prob: rows(&self.old_log_prob, idx),
+            mean: rows(&self.old_mean, idx),
+            log_std: rows(&self.old_log_std, idx),
         }
     }
 }

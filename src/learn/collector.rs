@@ -115,6 +115,35 @@ pub struct CollectorCounters {
     pub agent_steps: u64,
 }
 
+/// How much one rollout collects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BatchSize {
+    /// This many environment steps.
+    EnvSteps(usize),
+    /// At least this many agent-steps.
+    AgentSteps(usize),
+}
+
+impl BatchSize {
+    /// The batch of one of `envs` environments side by side for the config's
+    /// `train_batch` (each collects its share, rounded up).
+    pub fn per_env(cfg: &super::config::PpoConfig, envs: usize) -> Self {
+        let share = cfg.train_batch.div_ceil(envs.max(1));
+        match cfg.batch_unit {
+            super::config::BatchUnit::EnvSteps => BatchSize::EnvSteps(share),
+            super::config::BatchUnit::AgentSteps => BatchSize::AgentSteps(share),
+        }
+    }
+
+    /// True when `env_steps` environment steps holding `agent_steps` agent-steps fill it.
+    pub fn is_full(self, env_steps: usize, agent_steps: usize) -> bool {
+        match self {
+            BatchSize::EnvSteps(n) => env_steps >= n,
+            BatchSize::AgentSteps(n) => agent_steps >= n,
+        }
+    }
+}
+
 /// Collects rollouts; see the module doc.
 #[derive(Debug)]
 pub struct RolloutCollector {
@@ -145,19 +174,20 @@ impl RolloutCollector {
         }
     }
 
-    /// Collects at least `agent_steps` agent-steps (whole env steps, so up to one step's
-    /// agents more), sampling actions. Returns the rollout and the episodes that finished.
+    /// Collects `batch` steps, sampling actions: exactly `batch` environment steps, or at
+    /// least `batch` agent-steps (whole env steps, so up to one step's agents more).
+    /// Returns the rollout and the episodes that finished.
     pub fn collect<E: ParallelEnv>(
         &mut self,
         env: &mut E,
         learner: &mut dyn Learner,
-        agent_steps: usize,
+        batch: BatchSize,
         rng: &mut ChaCha8Rng,
     ) -> Result<(Rollout, Vec<EpisodeMetrics>), LearnError> {
         let mut rollout = Rollout::default();
         let mut finished = Vec::new();
         let mut collected = 0;
-        while collected < agent_steps {
+        while !batch.is_full(rollout.env_steps, collected) {
             collected += self.step(
                 env,
                 learner,
@@ -472,6 +502,7 @@ impl RolloutCollector {
                     context: d.context,
                     raw_action: d.raw_action,
                     log_prob: d.log_prob,
+                    dist: d.dist,
                     reward,
                     neighbour_actions,
                     neighbour_rewards,

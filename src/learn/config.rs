@@ -117,17 +117,37 @@ impl Default for LearnConfig {
     }
 }
 
-/// PPO core settings (CleanRL's `ppo_continuous_action.py`, CoPO's reference values).
+/// What `ppo.train_batch` counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum BatchUnit {
+    /// Environment steps (summed over the envs side by side), as RLlib's
+    /// `count_steps_by = env_steps`: one update holds every agent's transitions of those
+    /// steps, however many agents live.
+    #[default]
+    EnvSteps,
+    /// Agent-steps (each living agent's step counts once); the collector still stops on a
+    /// whole environment step, so a batch may hold up to one step's agents more.
+    AgentSteps,
+}
+
+/// PPO core settings. Defaults are CoPO's reference runs (RLlib's PPO with CoPO's torch
+/// IPPO config, `../shared/reference/SCENARIOS.md`) unless a comment says otherwise.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PpoConfig {
-    /// Agent-steps collected per training iteration (CoPO: 1024).
+    /// Steps collected per training iteration, in `batch_unit` (CoPO: 2000 environment
+    /// steps, `train_batch_size`).
     pub train_batch: usize,
-    /// Agent-steps per minibatch (CoPO: 512).
+    /// What `train_batch` counts: `env-steps` (CoPO, RLlib's `count_steps_by`) or
+    /// `agent-steps`.
+    pub batch_unit: BatchUnit,
+    /// Agent-steps per minibatch (CoPO: 512, `sgd_minibatch_size`); each epoch cuts the
+    /// batch into `round(n / minibatch)` equal slices.
     pub minibatch: usize,
-    /// Passes over the batch per iteration (CoPO: 5).
+    /// Passes over the batch per iteration (CoPO: 5, `num_sgd_iter`).
     pub epochs: usize,
-    /// Adam learning rate of the actor, critics and coordinator (CoPO: 3e-4).
+    /// Adam learning rate of the actor, critics and coordinator (CoPO: 3e-4, constant).
     pub learning_rate: f64,
     /// Adam epsilon (CleanRL: 1e-5).
     pub adam_eps: f64,
@@ -135,27 +155,37 @@ pub struct PpoConfig {
     pub gamma: f64,
     /// GAE lambda (CoPO: 0.95).
     pub gae_lambda: f64,
-    /// Surrogate clip epsilon (CoPO: 0.2 to 0.3).
+    /// Surrogate clip epsilon (CoPO: 0.2).
     pub clip: f64,
-    /// Value-loss clip around the old value prediction; 0 turns value clipping off (the
-    /// default: returns here are tens of reward units, and clipping slows the critic).
+    /// Value-loss clip around the old value prediction, the "old" clipped loss; 0 turns it
+    /// off (CoPO: `vf_clip_param` 100).
     pub value_clip: f64,
-    /// Weight of the critic losses in the total loss.
+    /// Weight of the critic losses (squared errors) in the total loss (RLlib:
+    /// `vf_loss_coeff` 1.0).
     pub value_coef: f64,
-    /// Weight of the entropy bonus (CleanRL's continuous default: 0).
+    /// Weight of the entropy bonus (RLlib: `entropy_coeff` 0).
     pub entropy_coef: f64,
-    /// Global gradient-norm clip; 0 turns it off (CleanRL: 0.5).
+    /// Gradient-norm clip, applied per network (actor, each critic, coordinator); 0 turns
+    /// it off (RLlib: `grad_clip` None).
     pub max_grad_norm: f64,
-    /// Standardise advantages per minibatch.
+    /// Standardise advantages per minibatch (RLlib does it per batch; CleanRL per minibatch).
     pub normalise_advantages: bool,
-    /// Stop the epochs early when the approximate KL exceeds this; 0 turns it off.
+    /// Initial coefficient of the adaptive KL penalty `kl_coeff x KL(old || new)`; 0 turns
+    /// the penalty off (RLlib: 0.2).
+    pub kl_coeff: f64,
+    /// The KL the penalty aims at: after an update the coefficient is x1.5 when the mean KL
+    /// exceeded 2 x target, x0.5 when it was under target / 2 (RLlib: `kl_target` 0.01).
+    pub kl_target: f64,
+    /// Stop an update's epochs early when the approximate KL exceeds this; 0 turns it off
+    /// (RLlib has no such stop; CleanRL's `target_kl`).
     pub target_kl: f64,
 }
 
 impl Default for PpoConfig {
     fn default() -> Self {
         Self {
-            train_batch: 1024,
+            train_batch: 2000,
+            batch_unit: BatchUnit::EnvSteps,
             minibatch: 512,
             epochs: 5,
             learning_rate: 3e-4,
@@ -163,11 +193,13 @@ impl Default for PpoConfig {
             gamma: 0.99,
             gae_lambda: 0.95,
             clip: 0.2,
-            value_clip: 0.0,
-            value_coef: 0.5,
+            value_clip: 100.0,
+            value_coef: 1.0,
             entropy_coef: 0.0,
-            max_grad_norm: 0.5,
+            max_grad_norm: 0.0,
             normalise_advantages: true,
+            kl_coeff: 0.2,
+            kl_target: 0.01,
             target_kl: 0.0,
         }
     }
@@ -314,12 +346,15 @@ impl LearnConfig {
     pub fn resolve(mut self) -> Result<Self, LearnError> {
         let p = &self.ppo;
         check(p.train_batch > 0, || "ppo.train_batch must be > 0".into())?;
-        check(p.minibatch > 0 && p.minibatch <= p.train_batch, || {
-            format!(
-                "ppo.minibatch must be in 1..=train_batch ({}), got {}",
-                p.train_batch, p.minibatch
-            )
-        })?;
+        check(p.minibatch > 0, || "ppo.minibatch must be > 0".into())?;
+        if p.batch_unit == BatchUnit::AgentSteps {
+            check(p.minibatch <= p.train_batch, || {
+                format!(
+                    "ppo.minibatch must be in 1..=train_batch ({}) agent-steps, got {}",
+                    p.train_batch, p.minibatch
+                )
+            })?;
+        }
         check(p.epochs > 0, || "ppo.epochs must be > 0".into())?;
         check(p.learning_rate > 0.0 && p.learning_rate.is_finite(), || {
             format!("ppo.learning_rate must be > 0, got {}", p.learning_rate)
@@ -340,11 +375,15 @@ impl LearnConfig {
             ("ppo.entropy_coef", p.entropy_coef),
             ("ppo.max_grad_norm", p.max_grad_norm),
             ("ppo.target_kl", p.target_kl),
+            ("ppo.kl_coeff", p.kl_coeff),
         ] {
             check(v >= 0.0 && v.is_finite(), || {
                 format!("{key} must be >= 0, got {v}")
             })?;
         }
+        check(p.kl_target > 0.0 && p.kl_target.is_finite(), || {
+            format!("ppo.kl_target must be > 0, got {}", p.kl_target)
+        })?;
         let n = &self.network;
         check(
             !n.hidden.is_empty() && n.hidden.iter().all(|&h| h > 0),
@@ -424,7 +463,13 @@ mod tests {
     #[test]
     fn defaults_are_the_reference_settings() {
         let c = LearnConfig::default().resolve().unwrap();
-        assert_eq!(c.ppo.train_batch, 1024);
+        assert_eq!(c.ppo.train_batch, 2000);
+        assert_eq!(c.ppo.batch_unit, BatchUnit::EnvSteps);
+        assert_eq!(c.ppo.kl_coeff, 0.2);
+        assert_eq!(c.ppo.kl_target, 0.01);
+        assert_eq!(c.ppo.value_clip, 100.0);
+        assert_eq!(c.ppo.value_coef, 1.0);
+        assert_eq!(c.ppo.max_grad_norm, 0.0);
         assert_eq!(c.ppo.minibatch, 512);
         assert_eq!(c.ppo.epochs, 5);
         assert_eq!(c.ppo.learning_rate, 3e-4);
@@ -450,7 +495,9 @@ mod tests {
             LearnConfig::from_toml_str("[ppo]\nminibatc = 3\n"),
             Err(LearnError::ConfigParse(_))
         ));
-        let bad = LearnConfig::from_toml_str("[ppo]\nminibatch = 4096\n").unwrap();
+        let bad =
+            LearnConfig::from_toml_str("[ppo]\nminibatch = 4096\nbatch_unit = \"agent-steps\"\n")
+                .unwrap();
         let err = bad.resolve().unwrap_err().to_string();
         assert!(err.contains("ppo.minibatch"), "{err}");
         let bad = LearnConfig::from_toml_str("[traco]\nheads = 3\n").unwrap();

@@ -36,7 +36,8 @@ use super::nets::Mlp;
 use super::optim::Adam;
 use super::policy::{decide, standard_normal, GaussianPolicy};
 use super::ppo::{
-    actor_terms, clipped_surrogate, normalise, permutation, run_epochs, value_loss, MinibatchLoss,
+    actor_terms, clipped_surrogate, explained_variance, normalise, permutation, run_epochs,
+    value_loss, MinibatchLoss,
 };
 use super::{
     ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
@@ -181,14 +182,13 @@ impl Learner for Copo {
         Ok(decide(&self.actor, &x, mode, rng)
             .into_iter()
             .zip(lcf)
-            .map(|((raw_action, log_prob), (phi, eps))| Decision {
-                raw_action,
-                log_prob,
+            .map(|(d, (phi, eps))| Decision {
                 // The actor sees phi; eps is kept for the reparameterised meta-gradient.
                 context: ActorContext {
                     extra: vec![phi, eps],
                     source: None,
                 },
+                ..d
             })
             .collect())
     }
@@ -263,18 +263,11 @@ impl Learner for Copo {
             [&self.critic, &self.critic_nei, &self.critic_global],
         );
         let targets = [(&ret_ind, &v_ind), (&ret_nei, &v_nei), (&ret_glob, &v_glob)];
-        let opt = self.model.optimiser("main");
-        let mut stats = run_epochs(&cfg, n, rng, &mut [opt], |idx| {
+        let mut stats = run_epochs(&cfg, n, rng, self.model.ppo_parts(), |idx| {
             let sel = |t: &Tensor| t.index_select(0, idx);
             let xi = sel(&x);
-            let (surrogate, entropy) = actor_terms(
-                &cfg,
-                actor,
-                &xi,
-                &sel(&batch.actions),
-                &sel(&batch.old_log_prob),
-                &sel(&adv),
-            );
+            let (surrogate, entropy) =
+                actor_terms(&cfg, actor, &xi, &batch.behaviour(idx), &sel(&adv));
             let mut vl = Tensor::from(0f32);
             for (critic, (ret, old)) in critics.iter().zip(&targets) {
                 let v = critic.forward(&xi).squeeze_dim(-1);
@@ -342,6 +335,7 @@ impl Learner for Copo {
         tracing::debug!(mu, sigma, "CoPO LCF distribution");
         stats.aux_loss = -meta_total / self.config.copo.meta_iterations.max(1) as f64;
         stats.advantage_mean = mean(&to_vec(&adv));
+        stats.explained_variance = explained_variance(&to_vec(&v_ind), &to_vec(&ret_ind));
         Ok(stats)
     }
 
@@ -418,6 +412,7 @@ mod tests {
                     context: d.context,
                     raw_action: d.raw_action,
                     log_prob: d.log_prob,
+                    dist: d.dist,
                     reward: r,
                     neighbour_actions: vec![[0.0, 0.0]],
                     neighbour_rewards: vec![-3.0 * r],

@@ -1,5 +1,5 @@
-//! Evaluation: the deterministic policy of a checkpoint (or a uniform random baseline)
-//! over several episodes, summarised as an [`EvalReport`] (mean and standard deviation
+//! Evaluation: the deterministic policy of a checkpoint (or a scripted baseline: random,
+//! idle, cruise) over several episodes, summarised as an [`EvalReport`] (mean and standard deviation
 //! of success, safety and efficiency; outcome counts).
 
 use std::path::Path;
@@ -11,12 +11,13 @@ use serde::Serialize;
 use super::checkpoint;
 use super::collector::EpisodeObserver;
 use super::metrics::EpisodeMetrics;
+use super::policy::ActionDist;
 use super::trainer::evaluate;
 use super::{
     build_learner, ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnConfig,
     LearnError, Learner, Model, Rollout, UpdateStats,
 };
-use crate::env::api::{AgentId, ParallelEnv};
+use crate::env::api::{AgentId, ParallelEnv, SpeedGauge};
 
 /// Mean and (population) standard deviation over episodes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -43,9 +44,10 @@ impl Stat {
 /// The result of one evaluation (one agent count).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EvalReport {
-    /// `deterministic` (the policy mean of a checkpoint) or `random` (uniform actions).
+    /// `deterministic` (the policy mean of a checkpoint) or the baseline's name (`random`,
+    /// `idle`, `cruise:V`).
     pub policy: String,
-    /// The algorithm of the checkpoint (`random` for the baseline).
+    /// The algorithm of the checkpoint (the baseline's name for a baseline).
     pub algorithm: String,
     /// The number of agents the env was built with (`None`: the scenario's).
     pub agents: Option<usize>,
@@ -113,11 +115,7 @@ impl EvalReport {
         for r in reports {
             out.push_str(&format!(
                 "{:<14} {:>6} {:>8} {:>17} {:>17} {:>17} {:>7} {:>7} {:>7}\n",
-                if r.policy == "random" {
-                    "random".to_string()
-                } else {
-                    r.algorithm.clone()
-                },
+                r.algorithm.clone(),
                 r.agents.map_or("-".to_string(), |a| a.to_string()),
                 r.episodes,
                 pm(r.success_rate, 3),
@@ -172,43 +170,112 @@ pub fn evaluate_checkpoint<E: ParallelEnv>(
     ))
 }
 
-/// Evaluates the uniform random policy on `env` (the baseline).
-pub fn evaluate_random<E: ParallelEnv>(
+/// A scripted reference a trained policy must beat (`eval --baseline NAME`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Baseline {
+    /// Actions uniform in [-1, 1]^2.
+    Random,
+    /// Stand still: full brake, no lateral action.
+    Idle,
+    /// Hold this speed (m/s) with no lateral action: a cruise control that follows its lane.
+    Cruise(f64),
+}
+
+impl Baseline {
+    /// The names `--baseline` takes.
+    pub const NAMES: &'static str = "random, idle, cruise:V (V in m/s, e.g. cruise:4)";
+
+    /// Whether the policy needs to read its speed from the observation.
+    pub fn needs_speed(self) -> bool {
+        matches!(self, Baseline::Cruise(_))
+    }
+}
+
+impl std::fmt::Display for Baseline {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Baseline::Random => f.write_str("random"),
+            Baseline::Idle => f.write_str("idle"),
+            Baseline::Cruise(v) => write!(f, "cruise:{v}"),
+        }
+    }
+}
+
+impl std::str::FromStr for Baseline {
+    type Err = LearnError;
+    fn from_str(s: &str) -> Result<Self, LearnError> {
+        let bad = || {
+            LearnError::Config(format!(
+                "unknown baseline {s:?}; expected one of {}",
+                Baseline::NAMES
+            ))
+        };
+        match s {
+            "random" => Ok(Baseline::Random),
+            "idle" => Ok(Baseline::Idle),
+            _ => {
+                let v: f64 = s
+                    .strip_prefix("cruise:")
+                    .ok_or_else(bad)?
+                    .parse()
+                    .map_err(|_| bad())?;
+                if v.is_finite() && v >= 0.0 {
+                    Ok(Baseline::Cruise(v))
+                } else {
+                    Err(LearnError::Config(format!(
+                        "baseline {s:?}: the cruise speed must be a number >= 0 (m/s)"
+                    )))
+                }
+            }
+        }
+    }
+}
+
+/// Evaluates a scripted baseline on `env`; `gauge` reads the speed for `cruise`.
+pub fn evaluate_baseline<E: ParallelEnv>(
     env: &mut E,
+    baseline: Baseline,
+    gauge: Option<SpeedGauge>,
     agents: Option<usize>,
     episodes: usize,
     seed: u64,
     observer: &mut dyn EpisodeObserver<E>,
 ) -> Result<EvalReport, LearnError> {
-    let mut learner = UniformPolicy::new();
+    let mut learner = ScriptedPolicy::new(baseline, gauge)?;
     let radius = LearnConfig::default().neighbourhood.radius;
     let metrics = evaluate(env, &mut learner, episodes, seed, radius, observer)?;
-    Ok(EvalReport::of("random", "random", agents, seed, metrics))
+    let name = baseline.to_string();
+    Ok(EvalReport::of(&name, &name, agents, seed, metrics))
 }
 
-/// Actions uniform in [-1, 1]^2, whatever the mode (a baseline; it does not learn).
-pub struct UniformPolicy {
+/// A scripted baseline as a learner that does not learn.
+pub struct ScriptedPolicy {
+    baseline: Baseline,
+    gauge: Option<SpeedGauge>,
     model: Model,
 }
 
-impl UniformPolicy {
-    pub fn new() -> Self {
-        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
-        Self {
-            model: Model::new(vs, &LearnConfig::default().ppo, &[]),
+impl ScriptedPolicy {
+    /// The policy of `baseline`; `cruise` needs a `gauge`.
+    pub fn new(baseline: Baseline, gauge: Option<SpeedGauge>) -> Result<Self, LearnError> {
+        if baseline.needs_speed() && gauge.is_none() {
+            return Err(LearnError::Config(format!(
+                "the {baseline} baseline reads the speed from the observation, which this \
+                 environment does not provide (use a SUMO network)"
+            )));
         }
+        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+        Ok(Self {
+            baseline,
+            gauge,
+            model: Model::new(vs, &LearnConfig::default().ppo, &[]),
+        })
     }
 }
 
-impl Default for UniformPolicy {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Learner for UniformPolicy {
+impl Learner for ScriptedPolicy {
     fn name(&self) -> AlgorithmName {
-        // Not one of the five; reported as "random" by the evaluation.
+        // Not one of the five; reported under the baseline's name by the evaluation.
         AlgorithmName::Ippo
     }
 
@@ -220,11 +287,23 @@ impl Learner for UniformPolicy {
     ) -> Result<Vec<Decision>, LearnError> {
         Ok(agents
             .iter()
-            .map(|_| Decision {
-                raw_action: [rng.gen_range(-1.0..=1.0), rng.gen_range(-1.0..=1.0)],
-                // Density of the uniform on [-1, 1]^2: 1/4.
-                log_prob: -(4.0f32).ln(),
-                context: ActorContext::default(),
+            .map(|(_, state)| {
+                let (raw_action, log_prob) = match (self.baseline, self.gauge) {
+                    (Baseline::Random, _) => (
+                        [rng.gen_range(-1.0..=1.0), rng.gen_range(-1.0..=1.0)],
+                        // Density of the uniform on [-1, 1]^2: 1/4.
+                        -(4.0f32).ln(),
+                    ),
+                    (Baseline::Idle, _) => ([-1.0, 0.0], 0.0),
+                    (Baseline::Cruise(v), Some(g)) => ([g.action_towards(&state.obs, v), 0.0], 0.0),
+                    (Baseline::Cruise(_), None) => ([0.0, 0.0], 0.0),
+                };
+                Decision {
+                    raw_action,
+                    log_prob,
+                    dist: ActionDist::default(),
+                    context: ActorContext::default(),
+                }
             })
             .collect())
     }
@@ -238,9 +317,10 @@ impl Learner for UniformPolicy {
         _rollout: &Rollout,
         _rng: &mut ChaCha8Rng,
     ) -> Result<UpdateStats, LearnError> {
-        Err(LearnError::Config(
-            "the uniform random policy is a baseline and does not learn".into(),
-        ))
+        Err(LearnError::Config(format!(
+            "the {} baseline is scripted and does not learn",
+            self.baseline
+        )))
     }
 
     fn model(&self) -> &Model {

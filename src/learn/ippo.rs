@@ -12,10 +12,9 @@ use super::config::LearnConfig;
 use super::gae::gae_batch;
 use super::nets::Mlp;
 use super::policy::{decide, GaussianPolicy};
-use super::ppo::{actor_terms, run_epochs, value_loss, MinibatchLoss};
+use super::ppo::{actor_terms, explained_variance, run_epochs, value_loss, MinibatchLoss};
 use super::{
-    ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
-    UpdateStats,
+    ActMode, AgentState, AlgorithmName, Decision, LearnError, Learner, Model, UpdateStats,
 };
 use crate::env::api::AgentId;
 
@@ -75,14 +74,7 @@ impl Learner for Ippo {
             return Ok(Vec::new());
         }
         let states: Vec<&AgentState> = agents.iter().map(|(_, s)| *s).collect();
-        Ok(decide(&self.actor, &self.obs(&states), mode, rng)
-            .into_iter()
-            .map(|(raw_action, log_prob)| Decision {
-                raw_action,
-                log_prob,
-                context: ActorContext::default(),
-            })
-            .collect())
+        Ok(decide(&self.actor, &self.obs(&states), mode, rng))
     }
 
     fn agent_finished(&mut self, _id: &AgentId) {}
@@ -113,17 +105,15 @@ impl Learner for Ippo {
         );
         let (adv_t, ret_t, old_v) = (vector(&adv), vector(&ret), vector(&values));
 
-        // Update: eq. (1) + value loss, minibatch epochs.
+        // Update: eq. (1) + KL penalty + value loss, minibatch epochs.
         let (actor, critic) = (&self.actor, &self.critic);
-        let opt = self.model.optimiser("main");
-        let mut stats = run_epochs(&cfg, batch.len, rng, &mut [opt], |idx| {
+        let mut stats = run_epochs(&cfg, batch.len, rng, self.model.ppo_parts(), |idx| {
             let o = obs.index_select(0, idx);
             let (surrogate, entropy) = actor_terms(
                 &cfg,
                 actor,
                 &o,
-                &batch.actions.index_select(0, idx),
-                &batch.old_log_prob.index_select(0, idx),
+                &batch.behaviour(idx),
                 &adv_t.index_select(0, idx),
             );
             let v = critic.forward(&o).squeeze_dim(-1);
@@ -145,6 +135,7 @@ impl Learner for Ippo {
 
         // Log.
         stats.advantage_mean = mean(&adv);
+        stats.explained_variance = explained_variance(&values, &ret);
         Ok(stats)
     }
 

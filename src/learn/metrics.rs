@@ -130,18 +130,23 @@ pub struct ProgressRow {
     pub aux_loss: f64,
     pub approx_kl: f64,
     pub clip_fraction: f64,
+    /// KL(old || new) of the action distributions in the last epoch (what the penalty
+    /// controls), the penalty coefficient used, and the critic's explained variance.
+    pub kl: f64,
+    pub kl_coeff: f64,
+    pub explained_variance: f64,
     /// Environment steps per second over this iteration (collection + update).
     pub steps_per_second: f64,
 }
 
 impl ProgressRow {
     /// The CSV header, matching [`ProgressRow::csv_line`].
-    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,steps_per_second";
+    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,kl,kl_coeff,explained_variance,steps_per_second";
 
     /// The row as one CSV line (no newline).
     pub fn csv_line(&self) -> String {
         format!(
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2}",
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2}",
             self.iteration,
             self.env_steps,
             self.agent_steps,
@@ -156,6 +161,9 @@ impl ProgressRow {
             self.aux_loss,
             self.approx_kl,
             self.clip_fraction,
+            self.kl,
+            self.kl_coeff,
+            self.explained_variance,
             self.steps_per_second
         )
     }

@@ -18,10 +18,9 @@ use super::gae::gae_batch;
 use super::ippo::mean;
 use super::nets::Mlp;
 use super::policy::{decide, GaussianPolicy};
-use super::ppo::{actor_terms, run_epochs, value_loss, MinibatchLoss};
+use super::ppo::{actor_terms, explained_variance, run_epochs, value_loss, MinibatchLoss};
 use super::{
-    ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
-    UpdateStats,
+    ActMode, AgentState, AlgorithmName, Decision, LearnError, Learner, Model, UpdateStats,
 };
 use crate::env::api::AgentId;
 
@@ -116,14 +115,7 @@ impl Learner for Mfpo {
             agents.iter().map(|(_, s)| (s.obs.as_slice(), &[][..])),
             self.obs_size,
         );
-        Ok(decide(&self.actor, &obs, mode, rng)
-            .into_iter()
-            .map(|(raw_action, log_prob)| Decision {
-                raw_action,
-                log_prob,
-                context: ActorContext::default(),
-            })
-            .collect())
+        Ok(decide(&self.actor, &obs, mode, rng))
     }
 
     fn agent_finished(&mut self, _id: &AgentId) {}
@@ -168,14 +160,12 @@ impl Learner for Mfpo {
 
         // Update: eq. (1) + value loss.
         let (actor, critic) = (&self.actor, &self.critic);
-        let opt = self.model.optimiser("main");
-        let mut stats = run_epochs(&cfg, batch.len, rng, &mut [opt], |idx| {
+        let mut stats = run_epochs(&cfg, batch.len, rng, self.model.ppo_parts(), |idx| {
             let (surrogate, entropy) = actor_terms(
                 &cfg,
                 actor,
                 &obs.index_select(0, idx),
-                &batch.actions.index_select(0, idx),
-                &batch.old_log_prob.index_select(0, idx),
+                &batch.behaviour(idx),
                 &adv_t.index_select(0, idx),
             );
             let v = critic
@@ -199,6 +189,7 @@ impl Learner for Mfpo {
 
         // Log.
         stats.advantage_mean = mean(&adv);
+        stats.explained_variance = explained_variance(&values, &ret);
         Ok(stats)
     }
 

@@ -119,6 +119,8 @@ pub struct Decision {
     pub raw_action: [f32; 2],
     /// log pi(raw_action | inputs), of the unclipped sample.
     pub log_prob: f32,
+    /// The Gaussian the action came from.
+    pub dist: policy::ActionDist,
     pub context: ActorContext,
 }
 
@@ -135,6 +137,13 @@ pub struct UpdateStats {
     pub aux_loss: f64,
     /// Approximate KL(old || new), the (ratio - 1) - log(ratio) estimator.
     pub approx_kl: f64,
+    /// KL(old || new) of the action distributions (exact for the Gaussians), mean over the
+    /// last epoch's minibatches: what the adaptive penalty controls.
+    pub kl: f64,
+    /// The KL penalty coefficient used in this update (RLlib's `kl_coeff`).
+    pub kl_coeff: f64,
+    /// 1 - Var(returns - V) / Var(returns) of the (individual) critic before the update.
+    pub explained_variance: f64,
     /// Share of samples whose ratio left [1 - clip, 1 + clip].
     pub clip_fraction: f64,
     /// Mean advantage before normalisation.
@@ -182,6 +191,8 @@ pub struct Model {
     pub vs: tch::nn::VarStore,
     /// The optimisers, each with a name used in checkpoints ("main", "lcf").
     pub optimisers: Vec<(String, optim::Adam)>,
+    /// The adaptive KL penalty's coefficient (a variable of `vs`, so checkpoints keep it).
+    pub kl: ppo::KlPenalty,
 }
 
 /// Builds the learner named in the config for observations of `obs_size` values.
@@ -215,10 +226,24 @@ impl Model {
             .filter(|(name, _)| !exclude.iter().any(|p| name.starts_with(&format!("{p}."))))
             .collect();
         let main = optim::Adam::new(params, ppo.learning_rate, ppo.adam_eps, ppo.max_grad_norm);
+        // Made after the optimiser's variables were taken: the coefficient is no weight.
+        let kl = ppo::KlPenalty::new(&(vs.root() / "ppo"), ppo);
         Self {
             vs,
             optimisers: vec![("main".to_string(), main)],
+            kl,
         }
+    }
+
+    /// The "main" optimiser and the KL penalty, for [`ppo::run_epochs`].
+    pub fn ppo_parts(&mut self) -> (&mut optim::Adam, &mut ppo::KlPenalty) {
+        let opt = &mut self
+            .optimisers
+            .iter_mut()
+            .find(|(n, _)| n == "main")
+            .expect("every model has a main optimiser")
+            .1;
+        (opt, &mut self.kl)
     }
 
     /// The optimiser called `name`.

@@ -3,8 +3,11 @@
 //! tch 0.10's `nn::Optimizer` keeps its moment estimates inside libtorch where they cannot
 //! be read or written, so a resumed run would restart Adam from zero. This small Adam
 //! (Kingma & Ba, with bias correction, as `torch.optim.Adam`) keeps its moments as named
-//! tensors that [`super::checkpoint`] saves and restores; it also clips the global gradient
-//! norm first, as CleanRL does.
+//! tensors that [`super::checkpoint`] saves and restores. Gradient-norm clipping, when on,
+//! is applied per network (the variables under one top-level path: `actor`, `critic`,
+//! `coordinator`, ...), not over all of them at once: with one global norm the critics'
+//! large value-loss gradients would set the actor's step size (RLlib, whose PPO produced
+//! the reference numbers, does not clip at all by default).
 
 use tch::{Kind, Tensor};
 
@@ -17,7 +20,7 @@ pub struct Adam {
     pub beta1: f64,
     pub beta2: f64,
     pub eps: f64,
-    /// Global gradient-norm clip (0 = off).
+    /// Gradient-norm clip per network (0 = off).
     pub max_grad_norm: f64,
     params: Vec<(String, Tensor)>,
     first: Vec<Tensor>,
@@ -66,8 +69,8 @@ impl Adam {
         self.steps
     }
 
-    /// One Adam step from the accumulated gradients; returns the gradient norm before
-    /// clipping. Variables without a gradient are left alone.
+    /// One Adam step from the accumulated gradients; returns the global gradient norm
+    /// before clipping. Variables without a gradient are left alone.
     pub fn step(&mut self) -> Result<f64, LearnError> {
         let grads: Vec<Option<Tensor>> = self
             .params
@@ -77,32 +80,46 @@ impl Adam {
                 g.defined().then_some(g)
             })
             .collect();
-        let norm = grads
-            .iter()
-            .flatten()
-            .map(|g| g.square().sum(Kind::Double).double_value(&[]))
-            .sum::<f64>()
-            .sqrt();
+        // Squared norm per network (top-level path), in the order of `params`.
+        let mut groups: Vec<(&str, f64)> = Vec::new();
+        for ((name, _), g) in self.params.iter().zip(&grads) {
+            let Some(g) = g else { continue };
+            let sq = g.square().sum(Kind::Double).double_value(&[]);
+            let group = network_of(name);
+            match groups.iter_mut().find(|(n, _)| *n == group) {
+                Some((_, s)) => *s += sq,
+                None => groups.push((group, sq)),
+            }
+        }
+        let norm = groups.iter().map(|(_, s)| s).sum::<f64>().sqrt();
         if !norm.is_finite() {
             return Err(LearnError::NonFinite(format!("gradient norm is {norm}")));
         }
-        let scale = if self.max_grad_norm > 0.0 && norm > self.max_grad_norm {
-            self.max_grad_norm / (norm + 1e-6)
-        } else {
-            1.0
+        let scale_of = |name: &str| {
+            let group_norm = groups
+                .iter()
+                .find(|(n, _)| *n == network_of(name))
+                .map_or(0.0, |(_, s)| s.sqrt());
+            if self.max_grad_norm > 0.0 && group_norm > self.max_grad_norm {
+                self.max_grad_norm / (group_norm + 1e-6)
+            } else {
+                1.0
+            }
         };
+        let scales: Vec<f64> = self.params.iter().map(|(n, _)| scale_of(n)).collect();
         self.steps += 1;
         let bc1 = 1.0 - self.beta1.powi(self.steps as i32);
         let bc2 = 1.0 - self.beta2.powi(self.steps as i32);
         tch::no_grad(|| {
-            for (((_, p), g), (m, v)) in self
+            for ((((_, p), g), (m, v)), scale) in self
                 .params
                 .iter_mut()
                 .zip(&grads)
                 .zip(self.first.iter_mut().zip(self.second.iter_mut()))
+                .zip(&scales)
             {
                 let Some(g) = g else { continue };
-                let g = g * scale;
+                let g = g * *scale;
                 let _ = m
                     .g_mul_scalar_(self.beta1)
                     .g_add_(&(&g * (1.0 - self.beta1)));
@@ -163,6 +180,12 @@ impl Adam {
     }
 }
 
+/// The network a variable belongs to: the first component of its path (`actor.mean.l0.weight`
+/// -> `actor`).
+fn network_of(name: &str) -> &str {
+    name.split('.').next().unwrap_or(name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -190,5 +213,43 @@ mod tests {
         let state = adam.state_tensors("main");
         assert_eq!(state.len(), 3);
         let _ = Device::Cpu;
+    }
+
+    /// With clipping on, a network whose gradient is huge is clipped alone: the other
+    /// network's step is what it would be without clipping.
+    #[test]
+    fn clipping_is_per_network() {
+        let run = |clip: f64| {
+            let a = Tensor::of_slice(&[1.0f32]).set_requires_grad(true);
+            let c = Tensor::of_slice(&[1.0f32]).set_requires_grad(true);
+            let mut adam = Adam::new(
+                vec![
+                    ("actor.w".into(), a.shallow_clone()),
+                    ("critic.w".into(), c.shallow_clone()),
+                ],
+                0.1,
+                1e-8,
+                clip,
+            );
+            // Two Adam steps with gradients 1 (actor) and 1000 (critic), then 3 and 1000.
+            for k in [1.0f32, 3.0] {
+                adam.zero_grad();
+                (&a * k + &c * 1000.0).sum(Kind::Float).backward();
+                let norm = adam.step().unwrap();
+                assert!((norm - ((k * k) as f64 + 1e6).sqrt()).abs() < 1e-3);
+            }
+            (a.double_value(&[0]), c.double_value(&[0]))
+        };
+        // Adam normalises each variable, so a clip shows only in how the steps' gradients
+        // compare. Per network, the actor's gradients 1 and 3 are both clipped to 0.5: two
+        // equal steps of lr (0.8 at the end). Unclipped (and under one global clip, which
+        // the critic's 1000 dominates and which scales both steps alike) the actor moves
+        // 0.1 + 0.092 (0.808).
+        let (a_free, c_free) = run(0.0);
+        let (a_clip, c_clip) = run(0.5);
+        assert!((a_free - 0.808).abs() < 1e-3, "unclipped actor at {a_free}");
+        assert!((a_clip - 0.8).abs() < 1e-4, "clipped actor at {a_clip}");
+        // The critic's two gradients are equal (1000): clipped or not, the same steps.
+        assert!((c_free - c_clip).abs() < 1e-6, "{c_free} vs {c_clip}");
     }
 }

@@ -16,7 +16,7 @@ use std::sync::mpsc;
 use rand_chacha::ChaCha8Rng;
 
 use super::buffer::Rollout;
-use super::collector::{PendingStep, RolloutCollector};
+use super::collector::{BatchSize, PendingStep, RolloutCollector};
 use super::metrics::EpisodeMetrics;
 use super::{ActMode, LearnError, Learner};
 use crate::env::api::{Action, AgentId, ParallelEnv, ResetOutput, StepResult};
@@ -76,14 +76,14 @@ fn work<E: ParallelEnv>(env: &mut E, jobs: mpsc::Receiver<Job>, replies: mpsc::S
     }
 }
 
-/// Collects at least `per_env` agent-steps (whole env steps) from every env, all envs in
+/// Collects `per_env` steps (see [`BatchSize`]) from every env, all envs in
 /// flight at once (see the module docs). `collectors[k]` keeps env k's episodes; returns
 /// one rollout per env, in env order, and the episodes that finished.
 pub fn collect_side_by_side<E: ParallelEnv + Send>(
     envs: &mut [E],
     collectors: &mut [RolloutCollector],
     learner: &mut dyn Learner,
-    per_env: usize,
+    per_env: BatchSize,
     rng: &mut ChaCha8Rng,
 ) -> Result<(Vec<Rollout>, Vec<EpisodeMetrics>), LearnError> {
     if envs.len() != collectors.len() {
@@ -159,7 +159,7 @@ pub fn collect_side_by_side<E: ParallelEnv + Send>(
                 )?;
                 rollouts[i].env_steps += 1;
                 collected[i] += done.agent_steps;
-                if collected[i] < per_env {
+                if !per_env.is_full(rollouts[i].env_steps, collected[i]) {
                     pending[i] = Some(launch(i, &mut collectors[i], learner, rng, &mut live[i])?);
                 }
             }

@@ -97,14 +97,24 @@ pub fn clip_action(a: [f32; 2]) -> [f32; 2] {
     [a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0)]
 }
 
+/// The Gaussian an action was drawn from: what the KL penalty compares the updated policy
+/// with (recorded at acting time, so it is the behaviour policy's even when the weights
+/// moved since).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ActionDist {
+    pub mean: [f32; 2],
+    pub log_std: [f32; 2],
+}
+
 /// Decisions for a batch of actor inputs `[N, D]`: samples (with log-probs) in
-/// [`ActMode::Sample`], the mean (with its log-prob) in [`ActMode::Deterministic`].
+/// [`ActMode::Sample`], the mean (with its log-prob) in [`ActMode::Deterministic`]; the
+/// context is left empty for the algorithm to fill.
 pub fn decide(
     actor: &GaussianPolicy,
     inputs: &Tensor,
     mode: super::ActMode,
     rng: &mut impl Rng,
-) -> Vec<([f32; 2], f32)> {
+) -> Vec<super::Decision> {
     let mean = tch::no_grad(|| actor.mean(inputs));
     let (actions, logp) = match mode {
         super::ActMode::Sample => actor.sample(&mean, rng),
@@ -115,7 +125,39 @@ pub fn decide(
             (actions, super::buffer::to_vec(&logp))
         }
     };
-    actions.into_iter().zip(logp).collect()
+    let mu = super::buffer::to_vec(&mean);
+    let ls = super::buffer::to_vec(actor.log_std());
+    actions
+        .into_iter()
+        .zip(logp)
+        .zip(mu.chunks(2))
+        .map(|((raw_action, log_prob), m)| super::Decision {
+            raw_action,
+            log_prob,
+            dist: ActionDist {
+                mean: [m[0], m[1]],
+                log_std: [ls[0], ls[1]],
+            },
+            context: super::ActorContext::default(),
+        })
+        .collect()
+}
+
+/// KL(old || new) per row between diagonal Gaussians, summed over the action dimensions:
+/// `old_mean`, `old_log_std` `[N, 2]`, `new_mean` `[N, 2]`, `new_log_std` `[2]` (or `[N, 2]`).
+pub fn gaussian_kl(
+    old_mean: &Tensor,
+    old_log_std: &Tensor,
+    new_mean: &Tensor,
+    new_log_std: &Tensor,
+) -> Tensor {
+    let var_ratio = (old_log_std * 2.0).exp() / (new_log_std * 2.0).exp();
+    let mean_term = (old_mean - new_mean).square() / ((new_log_std * 2.0).exp() * 2.0);
+    (new_log_std - old_log_std + var_ratio * 0.5 + mean_term - 0.5).sum_dim_intlist(
+        Some([-1i64].as_slice()),
+        false,
+        Kind::Float,
+    )
 }
 
 #[cfg(test)]
@@ -133,6 +175,25 @@ mod tests {
         // N(1; 0, 1) and N(1; 1, 2^2)
         let expect = (-0.5 - LOG_SQRT_2PI) + (-(2.0f64).ln() - LOG_SQRT_2PI);
         assert!((lp - expect).abs() < 1e-5, "{lp} vs {expect}");
+    }
+
+    #[test]
+    fn gaussian_kl_matches_the_closed_form() {
+        let old_mean = Tensor::of_slice(&[0.0f32, 1.0]).reshape(&[1, 2]);
+        let old_ls = Tensor::of_slice(&[0.0f32, 0.0]).reshape(&[1, 2]);
+        let new_mean = Tensor::of_slice(&[1.0f32, 1.0]).reshape(&[1, 2]);
+        let new_ls = Tensor::of_slice(&[0.0f32, (2.0f32).ln()]);
+        let kl = gaussian_kl(&old_mean, &old_ls, &new_mean, &new_ls).double_value(&[0]);
+        // dim 0: N(0,1) || N(1,1) = 1/2; dim 1: N(1,1) || N(1,4) = ln 2 + 1/8 - 1/2
+        let expect = 0.5 + (2.0f64).ln() + 0.125 - 0.5;
+        assert!((kl - expect).abs() < 1e-5, "{kl} vs {expect}");
+        let same = gaussian_kl(
+            &old_mean,
+            &old_ls,
+            &old_mean,
+            &Tensor::zeros(&[2], (Kind::Float, Device::Cpu)),
+        );
+        assert!(same.double_value(&[0]).abs() < 1e-7);
     }
 
     #[test]

@@ -395,7 +395,10 @@ pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
         aux_loss: x(11)?,
         approx_kl: x(12)?,
         clip_fraction: x(13)?,
-        steps_per_second: x(14)?,
+        kl: x(14)?,
+        kl_coeff: x(15)?,
+        explained_variance: x(16)?,
+        steps_per_second: x(17)?,
     })
 }
 

@@ -56,7 +56,7 @@ use super::gae::gae_batch;
 use super::ippo::mean;
 use super::nets::{CrossAttention, Mlp};
 use super::policy::{decide, GaussianPolicy};
-use super::ppo::{policy_terms, run_epochs, value_loss, MinibatchLoss};
+use super::ppo::{explained_variance, policy_terms, run_epochs, value_loss, MinibatchLoss};
 use super::{
     ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
     UpdateStats,
@@ -331,13 +331,12 @@ impl Learner for Traco {
         let decisions = decide(&self.nets.actor, &inputs, mode, rng)
             .into_iter()
             .zip(orders)
-            .map(|((raw_action, log_prob), h)| Decision {
-                raw_action,
-                log_prob,
+            .map(|(d, h)| Decision {
                 context: ActorContext {
                     extra: h.z,
                     source: Some(h.source),
                 },
+                ..d
             })
             .collect();
         for (id, _) in agents {
@@ -456,8 +455,7 @@ impl Learner for Traco {
 
         // Update: eq. (1) through the recomputed orders, the critics, eq. (11) and eq. (12).
         let nets = &self.nets;
-        let opt = self.model.optimiser("main");
-        let mut stats = run_epochs(&cfg, n, rng, &mut [opt], |idx| {
+        let mut stats = run_epochs(&cfg, n, rng, self.model.ppo_parts(), |idx| {
             let sel = |t: &Tensor| t.index_select(0, idx);
             let sel_nb = |t: &NeighbourTensors| NeighbourTensors {
                 tokens: sel(&t.tokens),
@@ -469,14 +467,8 @@ impl Learner for Traco {
             let mu = nets
                 .actor
                 .mean(&Tensor::cat(&[o.shallow_clone(), z.shallow_clone()], 1));
-            let (surrogate, entropy) = policy_terms(
-                &cfg,
-                &nets.actor,
-                &mu,
-                &sel(&batch.actions),
-                &sel(&batch.old_log_prob),
-                &sel(&adv_t),
-            );
+            let (surrogate, entropy) =
+                policy_terms(&cfg, &nets.actor, &mu, &batch.behaviour(idx), &sel(&adv_t));
             let v = nets.critic.forward(&o).squeeze_dim(-1);
             let vt = nets.v_tot_of(&o, &mb_domain);
             let critics = value_loss(&v, &sel(&old_v), &sel(&ret_t), cfg.value_clip)
@@ -511,6 +503,7 @@ impl Learner for Traco {
 
         // Log.
         stats.advantage_mean = mean(&adv);
+        stats.explained_variance = explained_variance(&values, &ret);
         Ok(stats)
     }
 

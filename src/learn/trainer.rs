@@ -14,7 +14,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::buffer::Rollout;
 use super::checkpoint::{self, CheckpointMeta, RngState, FORMAT_VERSION};
-use super::collector::{CollectorCounters, EpisodeObserver, NoObserver, RolloutCollector};
+use super::collector::{
+    BatchSize, CollectorCounters, EpisodeObserver, NoObserver, RolloutCollector,
+};
 use super::metrics::{EpisodeMetrics, MetricsSummary, ProgressRow};
 use super::parallel::collect_side_by_side;
 use super::{build_learner, ActMode, LearnConfig, LearnError, Learner};
@@ -155,7 +157,8 @@ impl<E: ParallelEnv> ParallelEnv for Tagged<E> {
 
 /// A training run in progress, over K >= 1 environments stepped side by side.
 ///
-/// Each iteration collects `ceil(train_batch / K)` agent-steps from every env, merges them
+/// Each iteration collects `ceil(train_batch / K)` steps (environment or agent steps, as
+/// `ppo.batch_unit` says) from every env, merges them
 /// into one rollout (env 0's trajectories first) and runs one update. With K > 1 the envs
 /// step side by side, each on a worker thread ([`collect_side_by_side`]); with K = 1 the
 /// env steps on the caller's thread.
@@ -299,12 +302,12 @@ impl<E: ParallelEnv + Send> Trainer<E> {
         self.timings
     }
 
-    /// One iteration: collect `ppo.train_batch` agent-steps, update, return the log row.
+    /// One iteration: collect `ppo.train_batch` steps, update, return the log row.
     ///
     /// `env_steps` in the row counts steps of every env (K envs stepped once each = K).
     pub fn iterate(&mut self) -> Result<ProgressRow, LearnError> {
         let start = Instant::now();
-        let per_env = self.config.ppo.train_batch.div_ceil(self.envs.len());
+        let per_env = BatchSize::per_env(&self.config.ppo, self.envs.len());
         let (rollout, episodes) = if let [env] = self.envs.as_mut_slice() {
             self.collectors[0].collect(env, self.learner.as_mut(), per_env, &mut self.rng)?
         } else {
@@ -348,6 +351,9 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             entropy: stats.entropy,
             aux_loss: stats.aux_loss,
             approx_kl: stats.approx_kl,
+            kl: stats.kl,
+            kl_coeff: stats.kl_coeff,
+            explained_variance: stats.explained_variance,
             clip_fraction: stats.clip_fraction,
             steps_per_second: rollout.env_steps as f64 / (done - start).as_secs_f64().max(1e-9),
         })

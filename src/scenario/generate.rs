@@ -54,7 +54,7 @@ pub fn generate(kind: ScenarioKind, out: &Path) -> Result<Vec<PathBuf>, Scenario
     let result = (|| {
         let files = plain.write(&staging, name)?;
         let net_name = format!("{name}.net.xml");
-        netconvert::build(&staging, &files, &net_name)?;
+        netconvert::build(&staging, &files, &plain.connections, &net_name)?;
         let target = out.join(&net_name);
         std::fs::copy(staging.join(&net_name), &target)
             .map_err(|e| ScenarioError::io(&target, e))?;

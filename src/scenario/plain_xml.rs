@@ -76,6 +76,10 @@ pub struct PlainConnection {
     pub to: String,
     pub from_lane: u32,
     pub to_lane: u32,
+    /// A shape for the connection's junction-internal lane, put into the network after
+    /// netconvert ([`super::netconvert::reshape_internal_lanes`]); `None` keeps
+    /// netconvert's own.
+    pub internal_shape: Option<Vec<Point>>,
 }
 
 /// A whole plain network.
@@ -139,7 +143,23 @@ impl PlainNet {
             to: to.to_owned(),
             from_lane,
             to_lane,
+            internal_shape: None,
         });
+    }
+
+    /// Like [`PlainNet::connect`], with the shape of the junction-internal lane given.
+    pub fn connect_shaped(
+        &mut self,
+        from: &str,
+        from_lane: u32,
+        to: &str,
+        to_lane: u32,
+        shape: Vec<Point>,
+    ) {
+        self.connect(from, from_lane, to, to_lane);
+        if let Some(c) = self.connections.last_mut() {
+            c.internal_shape = Some(shape);
+        }
     }
 
     /// Connects two consecutive edges of one road whose lane counts may differ, keeping

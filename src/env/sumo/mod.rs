@@ -26,7 +26,8 @@ use rand_chacha::ChaCha8Rng;
 pub use config::SumoEnvConfig;
 
 use crate::env::api::{
-    Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv, ResetOutput, StepResult,
+    Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv, ResetOutput, SpeedGauge,
+    StepResult,
 };
 use crate::env::geometry::OrientedRect;
 use crate::env::lidar::{Lidar, LidarScene, LineDetector};
@@ -306,6 +307,22 @@ impl SumoCore {
     /// Values per observation.
     pub fn observation_size(&self) -> usize {
         self.builder.size()
+    }
+
+    /// How the ego speed is read from an observation and what actions do to it.
+    pub fn speed_gauge(&self) -> SpeedGauge {
+        SpeedGauge {
+            index: self.builder.layout().speed_index(),
+            max_speed: self.scenario.vehicle.max_speed,
+            max_acceleration: self.control.max_acceleration,
+            max_deceleration: self.control.max_deceleration,
+            dt: self.control.dt,
+        }
+    }
+
+    /// The scenario's static geometry (lanes, road boundaries, routes).
+    pub fn world(&self) -> &World {
+        &self.world
     }
 
     /// The target population (`num_agents`, or the scenario's count).
@@ -722,6 +739,22 @@ impl SumoCore {
         for agent in self.active.values_mut().chain(self.lingering.values_mut()) {
             agent.read(store, &self.world, dt);
         }
+        // Crashes are body contacts, wherever they happen (MetaDrive's are physical
+        // contacts). SUMO's list above stays a second source, but it misses contacts on
+        // junctions whose internal lanes are not foes of each other.
+        let bodies: Vec<(&AgentId, &OrientedRect)> = self
+            .active
+            .iter()
+            .chain(self.lingering.iter())
+            .filter(|(_, a)| a.pending.is_none() && !a.vanished)
+            .map(|(id, a)| (id, a.body.rect()))
+            .collect();
+        for (id, _) in crate::env::geometry::overlapping_pairs(bodies.iter().map(|(_, r)| *r))
+            .into_iter()
+            .flat_map(|(i, j)| [bodies[i], bodies[j]])
+        {
+            self.collisions.insert(id.0.clone());
+        }
         let mut res = StepResult::default();
         let mut finished: Vec<(AgentId, Outcome)> = Vec::new();
         let step = self.episode_step;
@@ -897,10 +930,14 @@ impl SumoCore {
             });
             let centre = agent.body.center();
             let heading = agent.body.heading();
+            // The lidar sees vehicles (standing ones included) and fixed obstacles only, as
+            // MetaDrive's: road borders would hide crossing traffic behind the line between
+            // a road's two directions. Borders reach the agent through the edge distances
+            // or the side detector.
             let lidar_scene = LidarScene {
                 vehicles: &rects,
                 obstacles: &self.world.obstacles,
-                boundaries: &self.world.road_edges,
+                boundaries: &[],
             };
             self.lidar.scan_into(
                 centre,

@@ -68,7 +68,8 @@ pub struct RoutePlan {
 pub struct World {
     pub lanes: HashMap<String, LaneGeom>,
     pub edges: HashMap<String, EdgeGeom>,
-    /// Outer boundaries of every normal edge (lidar, side detector).
+    /// Borders of the drivable area (side detector): the outer boundaries of every normal
+    /// edge and each junction's outline between the roads it joins.
     pub road_edges: Vec<Polyline>,
     /// Markings between neighbouring lanes of every normal edge (lane-line detector).
     pub lane_lines: Vec<Polyline>,
@@ -117,6 +118,69 @@ fn offset(points: &[Point2<f64>], d: f64) -> Vec<Point2<f64>> {
 
 fn heading(v: Vector2<f64>) -> f64 {
     v.y.atan2(v.x)
+}
+
+/// Tolerance for a junction outline's point to lie on a road's end, metres.
+const OPENING_TOLERANCE: f64 = 0.1;
+
+/// The parts of each junction's outline that are borders, not openings onto a road: an
+/// outline segment is an opening when it lies along the cross-sections (left boundary end
+/// to right boundary end) of the edges that meet there. Consecutive border segments are
+/// joined into one polyline.
+fn junction_borders(scenario: &Scenario, edges: &HashMap<String, EdgeGeom>) -> Vec<Polyline> {
+    let mut out = Vec::new();
+    for j in &scenario.network.junctions {
+        if j.shape.len() < 3 || j.kind == "internal" {
+            continue;
+        }
+        let mut mouths: Vec<crate::env::geometry::Segment> = Vec::new();
+        for e in &scenario.network.edges {
+            let Some(g) = edges.get(&e.id) else { continue };
+            let (l, r) = (g.left.points(), g.right.points());
+            if e.to.as_deref() == Some(j.id.as_str()) {
+                mouths.push(crate::env::geometry::Segment {
+                    a: l[l.len() - 1],
+                    b: r[r.len() - 1],
+                });
+            }
+            if e.from.as_deref() == Some(j.id.as_str()) {
+                mouths.push(crate::env::geometry::Segment { a: l[0], b: r[0] });
+            }
+        }
+        let on_mouth = |p: &Point2<f64>| {
+            mouths
+                .iter()
+                .any(|m| (m.closest_point(p).0 - p).norm() <= OPENING_TOLERANCE)
+        };
+        let pts: Vec<Point2<f64>> = j.shape.iter().map(to_point).collect();
+        let n = pts.len();
+        let is_opening = |i: usize| {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            [0.0, 0.25, 0.5, 0.75, 1.0]
+                .iter()
+                .all(|&t| on_mouth(&(a + (b - a) * t)))
+        };
+        // Start the walk after an opening, so a border is never split at the wrap-around.
+        let start = (0..n).find(|&i| is_opening(i)).map_or(0, |i| i + 1);
+        let mut run: Vec<Point2<f64>> = Vec::new();
+        for k in 0..n {
+            let i = (start + k) % n;
+            if is_opening(i) {
+                if let Ok(line) = Polyline::new(std::mem::take(&mut run)) {
+                    out.push(line);
+                }
+            } else {
+                if run.is_empty() {
+                    run.push(pts[i]);
+                }
+                run.push(pts[(i + 1) % n]);
+            }
+        }
+        if let Ok(line) = Polyline::new(run) {
+            out.push(line);
+        }
+    }
+    out
 }
 
 impl World {
@@ -186,6 +250,7 @@ impl World {
             road_edges.push(left);
             road_edges.push(right);
         }
+        road_edges.extend(junction_borders(scenario, &edges));
         let mut obstacles = Vec::new();
         for o in &scenario.obstacles {
             obstacles.push(OrientedRect::new(
