@@ -8,6 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use traco_sumo::env::api::ParallelEnv;
 use traco_sumo::env::synthetic::{SyntheticConfig, SyntheticTrack};
 use traco_sumo::learn::buffer::{AgentState, NeighbourState};
+use traco_sumo::learn::config::BatchUnit;
 use traco_sumo::learn::trainer::Trainer;
 use traco_sumo::learn::{checkpoint, ActMode, AlgorithmName, LearnConfig, LearnError};
 
@@ -19,6 +20,7 @@ fn small_config(algorithm: AlgorithmName) -> LearnConfig {
     };
     c.network.hidden = vec![32, 32];
     c.ppo.train_batch = 256;
+    c.ppo.batch_unit = BatchUnit::AgentSteps;
     c.ppo.minibatch = 128;
     c.ppo.epochs = 2;
     c
@@ -72,6 +74,9 @@ fn checkpoint_round_trip_gives_identical_actions_for_every_algorithm() {
         let mut env = SyntheticTrack::new(SyntheticConfig::default());
         let s = states(&mut env);
         let views: Vec<_> = s.iter().map(|(id, st)| (id, st)).collect();
+        // Per-agent memory (held orders, LCFs) belongs to the episodes in progress, which a
+        // resume abandons: compare the policies from a fresh episode.
+        trainer.learner.episode_reset();
         for mode in [ActMode::Deterministic, ActMode::Sample] {
             let a = trainer
                 .learner

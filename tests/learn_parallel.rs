@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use traco_sumo::env::api::{Action, AgentId, ParallelEnv, ResetOutput, StepResult};
 use traco_sumo::env::synthetic::{SyntheticConfig, SyntheticError, SyntheticTrack};
+use traco_sumo::learn::config::BatchUnit;
 use traco_sumo::learn::trainer::Trainer;
 use traco_sumo::learn::{AlgorithmName, LearnConfig};
 
@@ -68,6 +69,7 @@ fn config() -> LearnConfig {
     };
     c.network.hidden = vec![16, 16];
     c.ppo.train_batch = 96;
+    c.ppo.batch_unit = BatchUnit::AgentSteps;
     c.ppo.minibatch = 48;
     c.ppo.epochs = 1;
     c

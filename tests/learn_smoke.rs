@@ -3,6 +3,7 @@
 //! evaluates deterministically.
 
 use traco_sumo::env::synthetic::{SyntheticConfig, SyntheticTrack};
+use traco_sumo::learn::config::BatchUnit;
 use traco_sumo::learn::trainer::Trainer;
 use traco_sumo::learn::{AlgorithmName, LearnConfig};
 
@@ -16,6 +17,7 @@ fn every_algorithm_trains_a_few_iterations() {
         };
         config.network.hidden = vec![32, 32];
         config.ppo.train_batch = 256;
+        config.ppo.batch_unit = BatchUnit::AgentSteps;
         config.ppo.minibatch = 128;
         config.ppo.epochs = 2;
         config.traco.order_interval = 2;

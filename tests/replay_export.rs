@@ -61,6 +61,7 @@ seed = 5
 
 [learn.ppo]
 train_batch = 96
+batch_unit = "agent-steps"
 minibatch = 48
 epochs = 2
 

@@ -23,6 +23,7 @@ seed = 3
 
 [learn.ppo]
 train_batch = 128
+batch_unit = "agent-steps"
 minibatch = 64
 epochs = 2
 
@@ -194,12 +195,58 @@ fn eval_prints_the_table_writes_json_and_the_agent_sweep() {
     ]);
     assert!(run_dir.join("eval-iter-000002-s1000000.json").is_file());
 
-    let out = ok(&["eval", "--run", r, "--episodes", "2", "--random"]);
+    let out = ok(&[
+        "eval",
+        "--run",
+        r,
+        "--episodes",
+        "2",
+        "--baseline",
+        "random",
+    ]);
     assert!(out.contains("random"));
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(run_dir.join("eval-random-s1000000.json")).unwrap())
             .unwrap();
     assert_eq!(json["results"][0]["policy"], "random");
+    let out = ok(&["eval", "--run", r, "--episodes", "1", "--baseline", "idle"]);
+    assert!(out.contains("idle"), "{out}");
+    let err = fails(&["eval", "--run", r, "--baseline", "cruise:x"]);
+    assert!(
+        err.contains("unknown baseline") && err.contains("cruise:V"),
+        "{err}"
+    );
+    // The cruise baseline reads its speed from a SUMO observation.
+    let err = fails(&["eval", "--run", r, "--baseline", "cruise:4"]);
+    assert!(err.contains("speed"), "{err}");
+}
+
+/// `eval --net NET --baseline cruise:V` needs no run folder: the cruise control holds its
+/// speed and never leaves the road (it follows its lane; the U-turns are drivable).
+#[test]
+fn a_baseline_evaluates_on_a_net_alone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let json = tmp.path().join("cruise.json");
+    let out = ok(&[
+        "eval",
+        "--net",
+        "sumo_nets/intersection.net.xml",
+        "--baseline",
+        "cruise:4",
+        "--episodes",
+        "1",
+        "--out",
+        json.to_str().unwrap(),
+    ]);
+    assert!(out.contains("cruise:4"), "{out}");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let r = &v["results"][0];
+    assert_eq!(r["policy"], "cruise:4");
+    assert!(r["spawned"].as_u64().unwrap() >= 30, "{r}");
+    assert!(r["successes"].as_u64().unwrap() > 0, "{r}");
+    assert_eq!(r["out_of_road"], 0, "{r}");
+    let err = fails(&["eval", "--net", "sumo_nets/intersection.net.xml"]);
+    assert!(err.contains("--baseline"), "{err}");
 }
 
 #[test]
@@ -284,6 +331,7 @@ seed = 5
 
 [learn.ppo]
 train_batch = 48
+batch_unit = "agent-steps"
 minibatch = 24
 epochs = 1
 
@@ -463,7 +511,7 @@ fn shipped_configs_parse_with_copo_agent_counts() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/{name}.toml"));
         let c = RunConfig::from_file(&path).unwrap().resolve(name).unwrap();
         assert_eq!(c.env.agents, Some(agents), "{name}");
-        assert_eq!(c.learn.ppo.train_batch, 1024);
+        assert_eq!(c.learn.ppo.train_batch, 2000);
         assert!(c.env.net.unwrap().ends_with(&format!("{name}.net.xml")));
     }
 }

@@ -4,6 +4,7 @@
 //! for K envs side by side.
 
 use traco_sumo::env::synthetic::{SyntheticConfig, SyntheticTrack};
+use traco_sumo::learn::config::BatchUnit;
 use traco_sumo::learn::metrics::ProgressRow;
 use traco_sumo::learn::trainer::Trainer;
 use traco_sumo::learn::{AlgorithmName, LearnConfig};
@@ -16,6 +17,7 @@ fn config(algorithm: AlgorithmName) -> LearnConfig {
     };
     c.network.hidden = vec![16, 16];
     c.ppo.train_batch = 128;
+    c.ppo.batch_unit = BatchUnit::AgentSteps;
     c.ppo.minibatch = 64;
     c.ppo.epochs = 2;
     c

@@ -3,6 +3,7 @@
 
 mod bench;
 mod bench_train;
+mod env;
 mod eval;
 mod export_fcd;
 mod fcd_summary;
@@ -30,12 +31,14 @@ pub enum Command {
     FcdSummary(fcd_summary::FcdSummaryArgs),
     /// Train a learner on a scenario, writing a run folder (or continue one: --resume).
     Train(train::TrainArgs),
-    /// Evaluate a run's policy (or a random baseline): metrics table, JSON, sweep curve.
+    /// Evaluate a run's policy or a scripted baseline: metrics table, JSON, sweep curve.
     Eval(eval::EvalArgs),
     /// Replay a run's policy live in sumo-gui: coloured cars, tracking, screenshots.
     Replay(replay::ReplayArgs),
     /// Export a run's policy as an FCD trace written by SUMO, with a per-vehicle outcome file.
     ExportFcd(export_fcd::ExportFcdArgs),
+    /// Look inside the environment: `env inspect` draws what one agent perceives.
+    Env(env::EnvArgs),
 }
 
 /// Runs the parsed command.
@@ -48,5 +51,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(args) => eval::run(args),
         Command::Replay(args) => replay::run(args),
         Command::ExportFcd(args) => export_fcd::run(args),
+        Command::Env(args) => env::run(args),
     }
 }

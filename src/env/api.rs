@@ -101,6 +101,11 @@ impl SpeedGauge {
         let v = obs
             .get(self.index)
             .map_or(0.0, |&x| x as f64 * self.max_speed);
+        self.action_from(v, target)
+    }
+
+    /// The longitudinal action that takes speed `v` to `target` m/s in one step, clipped.
+    pub fn action_from(&self, v: f64, target: f64) -> f32 {
         let dv = (target - v) / self.dt;
         let a = if dv >= 0.0 {
             dv / self.max_acceleration

@@ -70,6 +70,9 @@ pub enum EnvError {
     /// Serialising metrics failed.
     #[error("cannot serialise metrics: {0}")]
     Serialise(String),
+    /// Drawing a picture failed.
+    #[error("cannot draw {path}: {message}")]
+    Draw { path: PathBuf, message: String },
 }
 
 impl EnvError {

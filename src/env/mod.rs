@@ -9,6 +9,7 @@ pub mod conformance;
 pub mod error;
 pub mod factory;
 pub mod geometry;
+pub mod inspect;
 pub mod lidar;
 pub mod metrics;
 pub mod neighbourhood;

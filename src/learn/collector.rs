@@ -51,6 +51,11 @@ pub trait EpisodeObserver<E> {
     fn after_step(&mut self, _env: &mut E, _step: &ObservedStep<'_>) -> ObserverResult {
         Ok(())
     }
+    /// True when the observer has seen what it needed: the run stops after this step,
+    /// before its episodes are complete (e.g. `env inspect` at a given step).
+    fn done(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that does nothing (plain training and evaluation).
@@ -257,7 +262,7 @@ impl RolloutCollector {
         self.in_episode = false;
         self.open.clear();
         let mut finished = Vec::new();
-        while finished.len() < episodes {
+        while finished.len() < episodes && !observer.done() {
             self.step(env, learner, mode, rng, None, &mut finished, Some(observer))?;
         }
         Ok(finished)

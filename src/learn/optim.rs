@@ -232,7 +232,7 @@ mod tests {
                 clip,
             );
             // Two Adam steps with gradients 1 (actor) and 1000 (critic), then 3 and 1000.
-            for k in [1.0f32, 3.0] {
+            for k in [1.0f64, 3.0] {
                 adam.zero_grad();
                 (&a * k + &c * 1000.0).sum(Kind::Float).backward();
                 let norm = adam.step().unwrap();

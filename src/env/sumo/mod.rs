@@ -30,6 +30,7 @@ use crate::env::api::{
     StepResult,
 };
 use crate::env::geometry::OrientedRect;
+use crate::env::inspect::Perception;
 use crate::env::lidar::{Lidar, LidarScene, LineDetector};
 use crate::env::metrics::{EfficiencyNorm, EpisodeMetrics, EpisodeTally};
 use crate::env::neighbourhood::{AgentPose, NeighbourFinder};
@@ -318,6 +319,37 @@ impl SumoCore {
             max_deceleration: self.control.max_deceleration,
             dt: self.control.dt,
         }
+    }
+
+    /// What active agent `id` perceives now (its last observation, rebuilt as rays over the
+    /// scene); `None` for an agent not acting.
+    pub fn perception(&self, id: &AgentId) -> Option<Result<Perception, EnvError>> {
+        let agent = self.active.get(id)?;
+        let others = self
+            .active
+            .iter()
+            .map(|(i, a)| (i, a, false))
+            .chain(self.lingering.iter().map(|(i, a)| (i, a, true)))
+            .filter(|(i, a, _)| *i != id && a.pending.is_none() && !a.vanished)
+            .map(|(_, a, finished)| (*a.body.rect(), finished))
+            .collect();
+        let plan = &self.world.routes[agent.route.0][agent.route.1];
+        let k = (agent.route_index + usize::from(agent.on_internal)).min(plan.checkpoints.len());
+        let end = (k + self.builder.layout().navigation_checkpoints).min(plan.checkpoints.len());
+        Some(Perception::from_observation(
+            id.clone(),
+            self.episode_step,
+            *agent.body.rect(),
+            self.builder.layout(),
+            agent.last_observation.clone(),
+            others,
+            self.world.obstacles.clone(),
+            self.world.road_edges.clone(),
+            plan.checkpoints[k..end]
+                .iter()
+                .map(|c| c.position)
+                .collect(),
+        ))
     }
 
     /// The scenario's static geometry (lanes, road boundaries, routes).

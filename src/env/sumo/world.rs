@@ -338,3 +338,46 @@ impl World {
         self.toll_areas.iter().any(|a| a.contains(q))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The intersection's junction outline has four openings (one per arm, spanning both
+    /// directions) and four borders between them: the 10 m corner arcs.
+    #[test]
+    fn junction_borders_are_the_corners_between_the_arms() {
+        let scenario =
+            Scenario::load(std::path::Path::new("sumo_nets/intersection.net.xml"), None).unwrap();
+        let world = World::new(&scenario).unwrap();
+        let edges = world.edges.clone();
+        let borders = junction_borders(&scenario, &edges);
+        let at_centre: Vec<&Polyline> = borders
+            .iter()
+            .filter(|b| {
+                b.points()
+                    .iter()
+                    .all(|p| p.x.abs() <= 17.01 && p.y.abs() <= 17.01)
+            })
+            .collect();
+        assert_eq!(at_centre.len(), 4, "{at_centre:?}");
+        for b in at_centre {
+            let (a, z) = (b.points()[0], *b.points().last().unwrap());
+            // From one arm's road edge (|x| or |y| = 7 at the border 17) to the next one's.
+            for p in [a, z] {
+                let corner = (p.x.abs() - 7.0).abs() < 0.05 && (p.y.abs() - 17.0).abs() < 0.05
+                    || (p.x.abs() - 17.0).abs() < 0.05 && (p.y.abs() - 7.0).abs() < 0.05;
+                assert!(corner, "border end {p:?}");
+            }
+            // Nothing of a border lies in an arm's mouth.
+            for p in b.points() {
+                assert!(p.x.abs() >= 6.99 && p.y.abs() >= 6.99, "{p:?} in a mouth");
+            }
+        }
+        // And they are part of what the side detector sees.
+        assert_eq!(
+            world.road_edges.len(),
+            2 * world.edges.len() + borders.len()
+        );
+    }
+}

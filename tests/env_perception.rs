@@ -1,0 +1,284 @@
+//! What an agent perceives and what counts as a crash or a road exit, on the real
+//! intersection and parking nets: the lidar sees crossing and oncoming traffic (no road
+//! border hides it), two cars that meet inside the junction crash (a body contact, though
+//! SUMO's junction has no foe links there), and a car that follows its lane never leaves
+//! the road, U-turns included.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use traco_sumo::env::api::{Action, AgentId, Outcome, ParallelEnv};
+use traco_sumo::env::geometry::wrap_angle;
+use traco_sumo::env::observation::ObservationLayout;
+use traco_sumo::env::sumo::{SumoEnv, SumoEnvConfig};
+
+const NET: &str = "sumo_nets/intersection.net.xml";
+/// The agents' vType (sumo_nets/*.add.xml).
+const CAR_LENGTH: f64 = 4.515;
+const CAR_WIDTH: f64 = 1.852;
+/// Lane position of a front bumper 10 m before the junction mouth (arms are 60 m long).
+const BEFORE_MOUTH: f64 = 50.0;
+
+/// The intersection with two agents: one spawned on each of `roads`, each going to its
+/// destination (`(spawn edge, destination edge)`).
+fn two_agents(dir: &Path, roads: [(&str, &str); 2]) -> SumoEnv {
+    let mut text = String::from("scenario = \"intersection\"\nagents = 2\nhorizon = 600\n");
+    for (edge, dest) in roads {
+        text.push_str(&format!(
+            "\n[[spawn]]\nedge = \"{edge}\"\ndestinations = [\"{dest}\"]\n"
+        ));
+    }
+    let cfg = dir.join("two.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let mut c = SumoEnvConfig::for_net(NET);
+    c.scenario_config = Some(cfg);
+    c.respawn = false;
+    SumoEnv::new(c).unwrap()
+}
+
+/// What each agent does: stop with its front bumper at a lane position, or hold a speed.
+#[derive(Debug, Clone, Copy)]
+enum Drive {
+    StopAt(f64),
+    Hold(f64),
+}
+
+fn actions(env: &SumoEnv, plan: &BTreeMap<AgentId, Drive>) -> BTreeMap<AgentId, Action> {
+    let gauge = env.core().speed_gauge();
+    env.agents()
+        .into_iter()
+        .map(|id| {
+            let a = env.core().agent(&id).unwrap();
+            let target = match plan.get(&id).copied().unwrap_or(Drive::Hold(0.0)) {
+                Drive::Hold(v) => v,
+                Drive::StopAt(pos) => {
+                    let left = (pos - a.lane_pos).max(0.0);
+                    (2.0 * 1.5 * left).sqrt().min(6.0)
+                }
+            };
+            (id, [gauge.action_from(a.speed, target), 0.0])
+        })
+        .collect()
+}
+
+/// The two agents of a fresh episode, by spawn edge, if they spawned on different roads in
+/// the same lane index and before `BEFORE_MOUTH - 5`.
+fn placed(env: &SumoEnv, first: &str, second: &str) -> Option<(AgentId, AgentId)> {
+    let ids = env.agents();
+    let on = |edge: &str| {
+        ids.iter()
+            .find(|id| env.core().agent(id).unwrap().road_id == edge)
+            .cloned()
+    };
+    let (a, b) = (on(first)?, on(second)?);
+    let (x, y) = (env.core().agent(&a).unwrap(), env.core().agent(&b).unwrap());
+    (x.lane_index == y.lane_index
+        && x.lane_pos < BEFORE_MOUTH - 5.0
+        && y.lane_pos < BEFORE_MOUTH - 5.0)
+        .then_some((a, b))
+}
+
+/// Drives both agents to a standstill with their fronts at `pos`.
+fn stop_both(env: &mut SumoEnv, a: &AgentId, b: &AgentId, pos: f64) {
+    let plan: BTreeMap<AgentId, Drive> = [
+        (a.clone(), Drive::StopAt(pos)),
+        (b.clone(), Drive::StopAt(pos)),
+    ]
+    .into();
+    for _ in 0..400 {
+        let r = env.step(&actions(env, &plan)).unwrap();
+        assert!(r.infos.values().all(|i| i.outcome.is_none()), "{r:?}");
+        let still = |id: &AgentId| {
+            let x = env.core().agent(id).unwrap();
+            x.speed < 0.01 && (x.lane_pos - pos).abs() < 1.0
+        };
+        if still(a) && still(b) {
+            return;
+        }
+    }
+    panic!("the agents did not stop at {pos}");
+}
+
+/// Centre of a car from SUMO's raw values: its front-bumper position and navigational angle
+/// (TraCI), and the vType length.
+fn centre_of(env: &SumoEnv, id: &AgentId) -> (f64, f64) {
+    let front = env.core().agent(id).unwrap().body.front();
+    let h = env.core().agent(id).unwrap().body.heading();
+    (
+        front.x - h.cos() * CAR_LENGTH / 2.0,
+        front.y - h.sin() * CAR_LENGTH / 2.0,
+    )
+}
+
+/// The ego's lidar ray pointing at `other`'s centre, and the distance between the centres.
+fn ray_towards(env: &SumoEnv, ego: &AgentId, other: &AgentId) -> (usize, f64) {
+    let layout = ObservationLayout::for_scenario(env.core().scenario().kind);
+    let (ex, ey) = centre_of(env, ego);
+    let (ox, oy) = centre_of(env, other);
+    let heading = env.core().agent(ego).unwrap().body.heading();
+    let bearing = wrap_angle((oy - ey).atan2(ox - ex) - heading);
+    let step = std::f64::consts::TAU / layout.lidar.num_rays as f64;
+    let ray =
+        (bearing.rem_euclid(std::f64::consts::TAU) / step).round() as usize % layout.lidar.num_rays;
+    (ray, ((ox - ex).powi(2) + (oy - ey).powi(2)).sqrt())
+}
+
+/// Asserts that `obs`'s lidar ray `ray` reads a hit between the far body's near face and
+/// its centre, `centres` metres away.
+fn assert_seen(env: &SumoEnv, obs: &[f32], ray: usize, centres: f64, what: &str) {
+    let layout = ObservationLayout::for_scenario(env.core().scenario().kind);
+    let lidar = layout
+        .sections()
+        .into_iter()
+        .find(|s| s.name == "lidar")
+        .unwrap()
+        .range;
+    let range = layout.lidar.range;
+    let got = obs[lidar.start + ray] as f64 * range;
+    let reach = (CAR_LENGTH.powi(2) + CAR_WIDTH.powi(2)).sqrt() / 2.0;
+    assert!(
+        got <= centres + 1e-6 && got >= centres - reach - 1e-6,
+        "{what}: ray {ray} reads {got:.2} m, the centres are {centres:.2} m apart"
+    );
+}
+
+#[test]
+fn the_lidar_sees_a_car_standing_on_a_crossing_arm() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut env = two_agents(dir.path(), [("e_in", "w_out"), ("s_in", "n_out")]);
+    for seed in 0..80 {
+        env.reset(seed).unwrap();
+        let Some((ego, other)) = placed(&env, "e_in", "s_in") else {
+            continue;
+        };
+        // The inner lanes put the two cars within the lidar's 40 m; outer lanes do not.
+        if env.core().agent(&ego).unwrap().lane_index != 1 {
+            continue;
+        }
+        stop_both(&mut env, &ego, &other, BEFORE_MOUTH);
+        let r = env.step(&actions(&env, &BTreeMap::new())).unwrap();
+        let (ray, centres) = ray_towards(&env, &ego, &other);
+        assert!(centres > 30.0 && centres < 40.0, "{centres}");
+        assert_seen(&env, &r.observations[&ego], ray, centres, "crossing car");
+        return;
+    }
+    panic!("no seed put both cars on the inner lanes of the east and south arms");
+}
+
+#[test]
+fn the_lidar_sees_oncoming_traffic_across_the_centre_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut env = two_agents(dir.path(), [("e_in", "w_out"), ("w_in", "e_out")]);
+    for seed in 0..80 {
+        env.reset(seed).unwrap();
+        let Some((ego, other)) = placed(&env, "e_in", "w_in") else {
+            continue;
+        };
+        let plan: BTreeMap<AgentId, Drive> = [
+            (ego.clone(), Drive::StopAt(BEFORE_MOUTH)),
+            (other.clone(), Drive::Hold(6.0)),
+        ]
+        .into();
+        for _ in 0..600 {
+            let r = env.step(&actions(&env, &plan)).unwrap();
+            assert!(r.infos.values().all(|i| i.outcome.is_none()), "{r:?}");
+            let o = env.core().agent(&other).unwrap();
+            // The oncoming car on the other direction of the ego's own road, level with it
+            // or a little past it.
+            if o.road_id == "e_out" && o.body.center().x > 15.0 {
+                let (ray, centres) = ray_towards(&env, &ego, &other);
+                assert!(centres < 30.0, "{centres}");
+                assert_seen(&env, &r.observations[&ego], ray, centres, "oncoming car");
+                return;
+            }
+        }
+        panic!("seed {seed}: the oncoming car never reached e_out");
+    }
+    panic!("no seed put the cars on the east and west arms");
+}
+
+/// Two cars released at the same moment from the same distance to their crossing point
+/// meet inside the junction: their bodies touch there, and both crash in that step.
+#[test]
+fn cars_that_meet_inside_the_junction_crash() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut env = two_agents(dir.path(), [("e_in", "w_out"), ("n_in", "s_out")]);
+    for seed in 0..80 {
+        env.reset(seed).unwrap();
+        let Some((a, b)) = placed(&env, "e_in", "n_in") else {
+            continue;
+        };
+        stop_both(&mut env, &a, &b, 58.0);
+        let plan: BTreeMap<AgentId, Drive> =
+            [(a.clone(), Drive::Hold(5.0)), (b.clone(), Drive::Hold(5.0))].into();
+        for _ in 0..200 {
+            let before: Vec<String> = [&a, &b]
+                .iter()
+                .map(|id| env.core().agent(id).unwrap().road_id.clone())
+                .collect();
+            let r = env.step(&actions(&env, &plan)).unwrap();
+            let outcome = |id: &AgentId| r.infos.get(id).and_then(|i| i.outcome);
+            if outcome(&a).is_some() || outcome(&b).is_some() {
+                assert_eq!(outcome(&a), Some(Outcome::Crash), "{r:?}");
+                assert_eq!(outcome(&b), Some(Outcome::Crash), "{r:?}");
+                assert!(
+                    before.iter().all(|road| road.starts_with(':')),
+                    "the crash happened inside the junction: {before:?}"
+                );
+                return;
+            }
+        }
+        panic!("seed {seed}: the cars drove through each other");
+    }
+    panic!("no seed put the cars on the east and north arms in the same lane");
+}
+
+/// A car that holds a speed and never steers follows SUMO's path through every turn, the
+/// U-turns included, and is never out of road: a full episode on the intersection and on
+/// the parking lot.
+#[test]
+fn following_the_lane_is_never_out_of_road() {
+    for (net, speed) in [(NET, 4.0), ("sumo_nets/parking.net.xml", 3.0)] {
+        let mut env = SumoEnv::new(SumoEnvConfig::for_net(net)).unwrap();
+        let gauge = env.core().speed_gauge();
+        let (mut obs, _) = env.reset(1_000_000).unwrap();
+        let mut outcomes: std::collections::HashMap<Outcome, usize> = Default::default();
+        let mut turns = 0;
+        while env.core().is_running() {
+            let acts: BTreeMap<AgentId, Action> = env
+                .agents()
+                .into_iter()
+                .map(|id| {
+                    let a = [gauge.action_towards(&obs[&id], speed), 0.0];
+                    (id, a)
+                })
+                .collect();
+            for id in acts.keys() {
+                let a = env.core().agent(id).unwrap();
+                if a.on_internal {
+                    turns += 1;
+                }
+            }
+            let r = env.step(&acts).unwrap();
+            for info in r.infos.values() {
+                if let Some(o) = info.outcome {
+                    *outcomes.entry(o).or_default() += 1;
+                }
+            }
+            obs = r.observations;
+        }
+        assert_eq!(
+            outcomes.get(&Outcome::OutOfRoad),
+            None,
+            "{net}: {outcomes:?}"
+        );
+        assert!(
+            outcomes.get(&Outcome::Success).copied().unwrap_or(0) > 5,
+            "{net}: {outcomes:?}"
+        );
+        assert!(
+            turns > 100,
+            "{net}: only {turns} agent-steps inside junctions"
+        );
+    }
+}
