@@ -5,7 +5,8 @@
 //! Agents drive along a straight 2-D strip (x forward, y left) from x ~ 0 to the goal at
 //! `x = length`. Each step an agent's action `[longitudinal, lateral]` in [-1, 1] changes
 //! its speed by `accel * a0` (clamped to `[0, max_speed]`) and moves it sideways by
-//! `lateral_step * a1`. It finishes with
+//! `lateral_step * a1 + drift`, where `drift` is the agent's own crosswind, drawn at its
+//! spawn uniformly in `[-max_drift, max_drift]` and shown in its observation. It finishes with
 //! - `Success` (+10) on reaching the goal,
 //! - `OutOfRoad` (-10) when `|y| > half_width`,
 //! - `Crash` (-10, both agents) when two agents come closer than `crash_distance`,
@@ -16,8 +17,17 @@
 //! than `num_agents` are alive, until `respawn_until`; so the population varies and agents
 //! start and finish at different steps. Neighbours are the agents within `radius`.
 //!
-//! The task is easy but not trivial: a random policy dawdles and drifts off the road, a
-//! policy that accelerates and holds its lane succeeds, so learning is measurable.
+//! The task is easy but not trivial, and it needs the observation: a random policy dawdles
+//! and drifts off the road; no constant action succeeds for most agents, because the
+//! crosswinds blow both ways (with `max_drift` 0.3 the best constant action brings about
+//! half of them home); a policy that accelerates and steers against its own crosswind
+//! succeeds, so learning is measurable and a learner that ignores its observation is not
+//! enough.
+//!
+//! Observation (7 values in [0, 1]): x / length, (y + half_width) / road width,
+//! speed / max_speed, distance to the nearest neighbour / radius, its relative x and y
+//! (mapped from [-radius, radius]), and the crosswind (mapped from [-max_drift, max_drift];
+//! 0.5 when `max_drift` is 0).
 
 use std::collections::BTreeMap;
 
@@ -43,6 +53,9 @@ pub struct SyntheticConfig {
     pub accel: f32,
     /// Sideways move per step at full lateral action.
     pub lateral_step: f32,
+    /// Largest crosswind: each agent drifts sideways by its own constant `drift` per step,
+    /// drawn uniformly in `[-max_drift, max_drift]` at spawn (0 turns the wind off).
+    pub max_drift: f32,
     /// Two agents closer than this crash.
     pub crash_distance: f32,
     /// Neighbourhood radius reported in `AgentInfo::neighbours`.
@@ -64,6 +77,7 @@ impl Default for SyntheticConfig {
             max_speed: 2.0,
             accel: 0.5,
             lateral_step: 0.5,
+            max_drift: 0.3,
             crash_distance: 1.0,
             radius: 40.0,
             horizon: 120,
@@ -91,6 +105,8 @@ struct Car {
     x: f32,
     y: f32,
     speed: f32,
+    /// Sideways drift per step (the agent's crosswind).
+    drift: f32,
     age: usize,
 }
 
@@ -122,12 +138,19 @@ impl SyntheticTrack {
     fn spawn(&mut self, x: f32, y: f32) -> AgentId {
         let id = AgentId(format!("agent{}", self.next_id));
         self.next_id += 1;
+        let w = self.config.max_drift;
+        let drift = if w > 0.0 {
+            self.rng.gen_range(-w..=w)
+        } else {
+            0.0
+        };
         self.cars.insert(
             id.clone(),
             Car {
                 x,
                 y,
                 speed: 0.5,
+                drift,
                 age: 0,
             },
         );
@@ -190,6 +213,11 @@ impl SyntheticTrack {
             unit(d / c.radius),
             unit((dx / c.radius + 1.0) / 2.0),
             unit((dy / c.radius + 1.0) / 2.0),
+            if c.max_drift > 0.0 {
+                unit((me.drift / c.max_drift + 1.0) / 2.0)
+            } else {
+                0.5
+            },
         ]
     }
 
@@ -215,7 +243,7 @@ impl ParallelEnv for SyntheticTrack {
     type Error = SyntheticError;
 
     fn observation_size(&self) -> usize {
-        6
+        7
     }
 
     fn reset(
@@ -262,7 +290,7 @@ impl ParallelEnv for SyntheticTrack {
             car.speed = (car.speed + c.accel * a[0]).clamp(0.0, c.max_speed);
             let before = car.x;
             car.x += car.speed;
-            car.y += c.lateral_step * a[1];
+            car.y += c.lateral_step * a[1] + car.drift;
             car.age += 1;
             let progress = car.x.min(c.length) - before;
             res.rewards
@@ -385,25 +413,68 @@ mod tests {
         (spawned.len(), successes)
     }
 
+    /// The lateral action that cancels the agent's crosswind, read from its observation.
+    fn against_the_wind(o: &Observation) -> f32 {
+        let c = SyntheticConfig::default();
+        let drift = c.max_drift * (2.0 * o[6] - 1.0);
+        (-drift / c.lateral_step).clamp(-1.0, 1.0)
+    }
+
+    /// Success rate (successes / spawned) over seeds 0..5.
+    fn success_rate(policy: impl Fn(&Observation, &mut ChaCha8Rng) -> Action) -> f64 {
+        let (mut spawned, mut successes) = (0, 0);
+        for seed in 0..5 {
+            let (n, s) = run(&policy, seed);
+            spawned += n;
+            successes += s;
+        }
+        successes as f64 / spawned as f64
+    }
+
     #[test]
     fn a_driving_policy_beats_random_and_the_population_varies() {
         let random = |_: &Observation, rng: &mut ChaCha8Rng| {
             [rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)]
         };
-        let drive =
-            |o: &Observation, _: &mut ChaCha8Rng| [1.0, ((0.5 - o[1]) * 4.0).clamp(-1.0, 1.0)];
-        let (mut rs, mut rn, mut ds, mut dn) = (0, 0, 0, 0);
+        let drive = |o: &Observation, _: &mut ChaCha8Rng| [1.0, against_the_wind(o)];
+        let (mut rn, mut dn) = (0, 0);
         for seed in 0..5 {
-            let (n, s) = run(random, seed);
-            rn += n;
-            rs += s;
-            let (n, s) = run(drive, seed);
-            dn += n;
-            ds += s;
+            rn += run(random, seed).0;
+            dn += run(drive, seed).0;
         }
         assert!(rn > 5 * 6 && dn > 5 * 6, "agents respawn");
-        let (r, d) = (rs as f64 / rn as f64, ds as f64 / dn as f64);
+        let (r, d) = (success_rate(random), success_rate(drive));
         assert!(d > r + 0.4, "driving {d:.2} vs random {r:.2}");
+    }
+
+    /// No constant action solves the track (the crosswinds blow both ways), while full
+    /// throttle steering against the observed wind brings nearly every agent home: a
+    /// learner that ignores its observation cannot pass the learning tests.
+    #[test]
+    fn the_track_needs_the_observation() {
+        let mut best = (f64::MIN, [0.0f32; 2]);
+        for a0 in [0.0f32, 0.5, 1.0] {
+            for k in -10..=10 {
+                let a = [a0, k as f32 / 10.0];
+                let rate = success_rate(|_, _| a);
+                if rate > best.0 {
+                    best = (rate, a);
+                }
+            }
+        }
+        let steer = success_rate(|o, _| [1.0, against_the_wind(o)]);
+        eprintln!(
+            "best constant action {:?}: {:.2}; steering against the wind: {steer:.2}",
+            best.1, best.0
+        );
+        assert!(
+            best.0 < 0.7,
+            "the constant action {:?} succeeds {:.2}",
+            best.1,
+            best.0
+        );
+        assert!(steer > 0.9, "steering against the wind succeeds {steer:.2}");
+        assert!(steer > best.0 + 0.3, "{steer:.2} vs {:.2}", best.0);
     }
 
     #[test]
