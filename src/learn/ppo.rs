@@ -477,8 +477,8 @@ mod tests {
             })
             .unwrap();
             if it == 0 {
-                // The first minibatch of the first update is taken at the behaviour policy.
-                assert!(last.kl >= 0.0);
+                // The first update ran with the configured coefficient (it adapts after).
+                assert!((last.kl_coeff - 0.2).abs() < 1e-7, "{last:?}");
             }
         }
         let after = loss_at(&pi);
