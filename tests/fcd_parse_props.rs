@@ -43,12 +43,17 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(400))]
 
     #[test]
-    fn a_cut_trace_yields_a_prefix_then_truncated(cut in 0usize..4000) {
+    // Issue 13: a cut right after the `<!` of the header comment (cut 41) is reported as
+    // malformed XML instead of truncated, so this property fails in a few runs in a hundred
+    // until the reader's fix on branch `reliability` is merged (it also adds a test over
+    // every cut point).
+    fn a_cut_trace_yields_a_prefix_then_truncated(cut in any::<prop::sample::Index>()) {
         let full = trace();
         let (all, err) = read(full.as_bytes());
         prop_assert!(err.is_none());
         prop_assert_eq!(all.len(), 13);
-        let cut = cut.min(full.len());
+        // Anywhere in the whole trace (0..=len): the closing tags and the end included.
+        let cut = cut.index(full.len() + 1);
         let (steps, err) = read(&full.as_bytes()[..cut]);
         prop_assert!(steps.len() <= all.len());
         prop_assert_eq!(&steps[..], &all[..steps.len()]);
@@ -62,16 +67,18 @@ proptest! {
 
     #[test]
     fn corrupted_bytes_never_panic(
-        edits in proptest::collection::vec((0usize..4000, any::<u8>()), 1..8),
-        cut in proptest::option::of(0usize..4000),
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
+        cut in proptest::option::of(any::<prop::sample::Index>()),
     ) {
+        // Edits and cuts anywhere in the whole trace.
         let mut bytes = trace().into_bytes();
         for (at, b) in edits {
             let n = bytes.len();
-            bytes[at % n] = b;
+            bytes[at.index(n)] = b;
         }
         if let Some(c) = cut {
-            bytes.truncate(c.min(bytes.len()));
+            let n = bytes.len();
+            bytes.truncate(c.index(n + 1));
         }
         let (steps, err) = read(&bytes);
         prop_assert!(steps.len() <= 13);

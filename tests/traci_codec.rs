@@ -143,6 +143,39 @@ fn long_commands_use_the_extended_length() {
 
 // ---- golden bytes: replies ---------------------------------------------------------------------
 
+/// Frames a reply body: the 4-byte total length, then the body.
+fn framed(body: &[u8]) -> Vec<u8> {
+    let mut out = ((body.len() + 4) as u32).to_be_bytes().to_vec();
+    out.extend(body);
+    out
+}
+
+/// The reply to speed("v0"), speed("nope") (an error), position("v0").
+fn getters_reply() -> Vec<u8> {
+    let mut msg = hex("07 a4 00 00000000 \
+         12 b4 40 00000002 7630 0b 4024000000000000 \
+         22 a4 ff 0000001b");
+    msg.extend_from_slice(b"Vehicle 'nope' is not known");
+    msg.extend(hex("07 a4 00 00000000 \
+         1a b4 42 00000002 7630 01 3ff0000000000000 4000000000000000"));
+    framed(&msg)
+}
+
+/// The reply to a step with a variable subscription block (v0: speed 10, lane index 1)
+/// and a context block (ego e: e's speed 1, n's speed an error "oops").
+fn step_blocks_reply() -> Vec<u8> {
+    let var_block = hex("00 0000001f e4 00000002 7630 02 \
+         40 00 0b 4024000000000000 \
+         52 00 09 00000001");
+    let ctx_block = hex("00 00000031 94 00000001 65 a4 01 00000002 \
+         00000001 65 40 00 0b 3ff0000000000000 \
+         00000001 6e 40 ff 0c 00000004 6f6f7073");
+    let mut msg = hex("07 02 00 00000000 00000002");
+    msg.extend(&var_block);
+    msg.extend(&ctx_block);
+    framed(&msg)
+}
+
 #[test]
 fn golden_reply_of_set_and_step() {
     // TRACI.md §2: 00000016 | 07 c4 00 00000000 | 07 02 00 00000000 | 00000000
@@ -167,14 +200,7 @@ fn golden_reply_of_getters_with_an_error_in_the_middle() {
     let speed = b.vehicle_speed("v0");
     let bad = b.vehicle_speed("nope");
     let pos = b.vehicle_position("v0");
-    let mut msg = hex("07 a4 00 00000000 \
-         12 b4 40 00000002 7630 0b 4024000000000000 \
-         22 a4 ff 0000001b");
-    msg.extend_from_slice(b"Vehicle 'nope' is not known");
-    msg.extend(hex("07 a4 00 00000000 \
-         1a b4 42 00000002 7630 01 3ff0000000000000 4000000000000000"));
-    let mut framed = ((msg.len() + 4) as u32).to_be_bytes().to_vec();
-    framed.extend(&msg);
+    let framed = getters_reply();
     let mut store = SubscriptionStore::new();
     let reply = b.decode_reply(&framed, &mut store).unwrap();
     assert_eq!(reply.get(speed).unwrap(), 10.0);
@@ -199,17 +225,7 @@ fn golden_reply_of_getters_with_an_error_in_the_middle() {
 fn golden_step_reply_with_variable_and_context_blocks() {
     let mut b = Batch::new();
     let step = b.simulation_step();
-    let var_block = hex("00 0000001f e4 00000002 7630 02 \
-         40 00 0b 4024000000000000 \
-         52 00 09 00000001");
-    let ctx_block = hex("00 00000031 94 00000001 65 a4 01 00000002 \
-         00000001 65 40 00 0b 3ff0000000000000 \
-         00000001 6e 40 ff 0c 00000004 6f6f7073");
-    let mut msg = hex("07 02 00 00000000 00000002");
-    msg.extend(&var_block);
-    msg.extend(&ctx_block);
-    let mut framed = ((msg.len() + 4) as u32).to_be_bytes().to_vec();
-    framed.extend(&msg);
+    let framed = step_blocks_reply();
     let mut store = SubscriptionStore::new();
     b.decode_reply(&framed, &mut store)
         .unwrap()
@@ -263,50 +279,99 @@ fn golden_command_with_trailing_junk_reads_exactly_one_command() {
 
 // ---- properties ----------------------------------------------------------------------------
 
+/// Doubles: ordinary and extreme ones, SUMO's INVALID_DOUBLE, both zeros, infinities, NaN,
+/// subnormals (any bit pattern).
 fn finite() -> impl Strategy<Value = f64> {
     prop_oneof![
         -1e12..1e12f64,
         Just(0.0),
+        Just(-0.0),
         Just(INVALID_DOUBLE),
         Just(f64::MAX),
-        Just(-0.0)
+        Just(f64::MIN_POSITIVE / 4.0),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(f64::NAN),
+        any::<u64>().prop_map(f64::from_bits),
     ]
 }
 
+/// Strings of any Unicode scalar values (up to 4 bytes each in UTF-8), control characters
+/// and NUL included.
 fn ident() -> impl Strategy<Value = String> {
-    "[ -~]{0,12}"
+    prop::collection::vec(any::<char>(), 0..12).prop_map(String::from_iter)
+}
+
+/// A value as a list of tokens in which every double is its bit pattern, so that two values
+/// compare equal only when they are bit for bit the same (`==` says -0.0 == 0.0 and
+/// NaN != NaN).
+fn bits(v: &Value) -> Vec<String> {
+    fn f(x: f64) -> String {
+        format!("{:016x}", x.to_bits())
+    }
+    let mut out = vec![format!("{:?}", v.tag())];
+    match v {
+        Value::LonLat(p) => out.extend([f(p.lon), f(p.lat)]),
+        Value::Position2D(p) => out.extend([f(p.x), f(p.y)]),
+        Value::LonLatAlt(p) => out.extend([f(p.lon), f(p.lat), f(p.alt)]),
+        Value::Position3D(p) => out.extend([f(p.x), f(p.y), f(p.z)]),
+        Value::RoadMapPosition(p) => out.extend([
+            format!("{:?}", p.edge_id),
+            f(p.pos),
+            p.lane_index.to_string(),
+        ]),
+        Value::Polygon(p) => out.extend(p.0.iter().flat_map(|q| [f(q.x), f(q.y)])),
+        Value::UByte(x) => out.push(x.to_string()),
+        Value::Byte(x) => out.push(x.to_string()),
+        Value::Int(x) => out.push(x.to_string()),
+        Value::Double(x) => out.push(f(*x)),
+        Value::String(x) => out.push(format!("{x:?}")),
+        Value::StringList(x) => out.extend(x.iter().map(|s| format!("{s:?}"))),
+        Value::DoubleList(x) => out.extend(x.iter().map(|&d| f(d))),
+        Value::Color(c) => out.push(format!("{c:?}")),
+        Value::Compound(items) => {
+            out.push(items.len().to_string());
+            for i in items {
+                out.extend(bits(i));
+            }
+        }
+    }
+    out
 }
 
 fn value() -> impl Strategy<Value = Value> {
-    let leaf = prop_oneof![
-        (finite(), finite()).prop_map(|(lon, lat)| Value::LonLat(LonLat { lon, lat })),
-        (finite(), finite()).prop_map(|(x, y)| Value::Position2D(Position2D { x, y })),
-        (finite(), finite(), finite()).prop_map(|(x, y, z)| Value::Position3D(Position3D {
-            x,
-            y,
-            z
-        })),
-        (ident(), finite(), any::<u8>()).prop_map(|(edge_id, pos, lane_index)| {
-            Value::RoadMapPosition(RoadMapPosition {
-                edge_id,
-                pos,
-                lane_index,
-            })
-        }),
-        prop::collection::vec((finite(), finite()), 0..300).prop_map(|v| {
-            Value::Polygon(Polygon(
-                v.into_iter().map(|(x, y)| Position2D { x, y }).collect(),
-            ))
-        }),
-        any::<u8>().prop_map(Value::UByte),
-        any::<i8>().prop_map(Value::Byte),
-        any::<i32>().prop_map(Value::Int),
-        finite().prop_map(Value::Double),
-        ident().prop_map(Value::String),
-        prop::collection::vec(ident(), 0..6).prop_map(Value::StringList),
-        prop::collection::vec(finite(), 0..6).prop_map(Value::DoubleList),
-        any::<[u8; 4]>().prop_map(|[r, g, b, a]| Value::Color(Color { r, g, b, a })),
-    ];
+    let leaf =
+        prop_oneof![
+            (finite(), finite()).prop_map(|(lon, lat)| Value::LonLat(LonLat { lon, lat })),
+            (finite(), finite()).prop_map(|(x, y)| Value::Position2D(Position2D { x, y })),
+            (finite(), finite(), finite())
+                .prop_map(|(lon, lat, alt)| Value::LonLatAlt(LonLatAlt { lon, lat, alt })),
+            (finite(), finite(), finite()).prop_map(|(x, y, z)| Value::Position3D(Position3D {
+                x,
+                y,
+                z
+            })),
+            (ident(), finite(), any::<u8>()).prop_map(|(edge_id, pos, lane_index)| {
+                Value::RoadMapPosition(RoadMapPosition {
+                    edge_id,
+                    pos,
+                    lane_index,
+                })
+            }),
+            prop::collection::vec((finite(), finite()), 0..300).prop_map(|v| {
+                Value::Polygon(Polygon(
+                    v.into_iter().map(|(x, y)| Position2D { x, y }).collect(),
+                ))
+            }),
+            any::<u8>().prop_map(Value::UByte),
+            any::<i8>().prop_map(Value::Byte),
+            any::<i32>().prop_map(Value::Int),
+            finite().prop_map(Value::Double),
+            ident().prop_map(Value::String),
+            prop::collection::vec(ident(), 0..6).prop_map(Value::StringList),
+            prop::collection::vec(finite(), 0..6).prop_map(Value::DoubleList),
+            any::<[u8; 4]>().prop_map(|[r, g, b, a]| Value::Color(Color { r, g, b, a })),
+        ];
     leaf.prop_recursive(3, 24, 5, |inner| {
         prop::collection::vec(inner, 0..5).prop_map(Value::Compound)
     })
@@ -319,7 +384,9 @@ proptest! {
     fn values_round_trip(v in value()) {
         let mut buf = Vec::new();
         buf.put_value(&v);
-        prop_assert_eq!(decode_exact::<Value>(&buf).unwrap(), v.clone());
+        // Bit for bit: the sign of a zero, NaN and every string byte survive.
+        let back = decode_exact::<Value>(&buf).unwrap();
+        prop_assert_eq!(bits(&back), bits(&v));
         // skip_value consumes exactly the same bytes.
         let mut r = Reader::new(&buf);
         r.skip_value().unwrap();
@@ -391,5 +458,106 @@ proptest! {
         let mut framed = ((bytes.len() + 4) as u32).to_be_bytes().to_vec();
         framed.extend(&bytes);
         let _ = b.decode_reply(&framed, &mut store);
+    }
+}
+
+/// Reads every result of a decoded reply (each decodes or errs).
+type ReadAll = Box<dyn Fn(&BatchReply<'_>)>;
+
+/// A golden reply (getters with an error, a step with subscription blocks, set + step),
+/// the batch that asked for it and a reader of its results.
+fn golden(which: usize) -> (Batch, Vec<u8>, ReadAll) {
+    let mut b = Batch::new();
+    match which {
+        0 => {
+            let speed = b.vehicle_speed("v0");
+            let bad = b.vehicle_speed("nope");
+            let pos = b.vehicle_position("v0");
+            let read: ReadAll = Box::new(move |r| {
+                let _ = (r.get(speed), r.get(bad), r.get(pos));
+            });
+            (b, getters_reply(), read)
+        }
+        1 => {
+            let step = b.simulation_step();
+            let read: ReadAll = Box::new(move |r| {
+                let _ = r.get(step);
+            });
+            (b, step_blocks_reply(), read)
+        }
+        _ => {
+            let set = b.vehicle_set_speed("v0", 5.0);
+            let step = b.simulation_step();
+            let read: ReadAll = Box::new(move |r| {
+                let _ = (r.get(set), r.get(step));
+            });
+            let reply = hex("00000016 07c40000000000 07020000000000 00000000");
+            (b, reply, read)
+        }
+    }
+}
+
+/// One edit of a reply's bytes.
+#[derive(Debug, Clone)]
+enum Edit {
+    Replace(prop::sample::Index, u8),
+    Insert(prop::sample::Index, u8),
+    Delete(prop::sample::Index),
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        4 => (any::<prop::sample::Index>(), any::<u8>()).prop_map(|(i, b)| Edit::Replace(i, b)),
+        1 => (any::<prop::sample::Index>(), any::<u8>()).prop_map(|(i, b)| Edit::Insert(i, b)),
+        1 => any::<prop::sample::Index>().prop_map(Edit::Delete),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2048, ..ProptestConfig::default() })]
+
+    /// Golden replies with a few bytes replaced, inserted or deleted after the length
+    /// header (which is then fixed up, so decoding gets past the framing and into the
+    /// statuses, results and subscription blocks): decoding never panics, every result
+    /// decodes or errs, and a reply that fails leaves nothing of itself in the store.
+    #[test]
+    fn edited_golden_replies_never_panic(
+        which in 0usize..3,
+        edits in prop::collection::vec(edit(), 1..4),
+        fix_length in prop::bool::weighted(0.9),
+    ) {
+        let (mut b, mut bytes, read_all) = golden(which);
+        for e in &edits {
+            match e {
+                Edit::Replace(i, v) => {
+                    let k = 4 + i.index(bytes.len() - 4);
+                    bytes[k] = *v;
+                }
+                Edit::Insert(i, v) => {
+                    let k = 4 + i.index(bytes.len() - 3);
+                    bytes.insert(k, *v);
+                }
+                Edit::Delete(i) if bytes.len() > 5 => {
+                    let k = 4 + i.index(bytes.len() - 4);
+                    bytes.remove(k);
+                }
+                Edit::Delete(_) => {}
+            }
+        }
+        if fix_length {
+            let n = bytes.len() as u32;
+            bytes[0..4].copy_from_slice(&n.to_be_bytes());
+        }
+        let mut store = SubscriptionStore::new();
+        match b.decode_reply(&bytes, &mut store) {
+            Ok(reply) => {
+                let _ = reply.check();
+                read_all(&reply);
+            }
+            Err(_) => {
+                prop_assert!(!store.contains(Domain::Vehicle, "v0"));
+                prop_assert!(store.context(Domain::Vehicle, "e").is_none());
+            }
+        }
     }
 }
