@@ -44,7 +44,7 @@ proptest! {
 
     #[test]
     // Issue 13: a cut right after the `<!` of the header comment (cut 41) is reported as
-    // malformed XML instead of truncated, so this property fails in a few runs in a hundred
+    // malformed XML instead of truncated, so this property fails in about one run in twenty
     // until the reader's fix on branch `reliability` is merged (it also adds a test over
     // every cut point).
     fn a_cut_trace_yields_a_prefix_then_truncated(cut in any::<prop::sample::Index>()) {
