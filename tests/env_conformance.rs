@@ -1,4 +1,5 @@
-//! The parallel-API conformance check on real SUMO, for the four scenarios and a generic net.
+//! The parallel-API conformance check on real SUMO, for the four scenarios and a generic net;
+//! in every run some agent finishes, so the checks on finishing agents run too.
 
 use traco_sumo::env::api::ParallelEnv;
 use traco_sumo::env::conformance::{check_parallel_env, ConformanceConfig};
@@ -22,6 +23,13 @@ fn check(net: &str, num_agents: Option<usize>, expected_size: usize) {
     assert!(
         report.agents_seen >= num_agents.unwrap_or(1),
         "{net}: {report:?}"
+    );
+    // The finish checks (outcome agrees with terminated/truncated, the finished agent
+    // leaves agents() and never comes back) ran: some agent finished in the random steps.
+    assert!(
+        report.terminated + report.truncated >= 1,
+        "{net}: no agent finished in {} random steps: {report:?}",
+        report.steps
     );
     eprintln!("{net}: {report:?}");
 }
