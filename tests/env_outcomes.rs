@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use traco_sumo::env::api::{Action, AgentId, Outcome, ParallelEnv, StepResult};
 use traco_sumo::env::metrics::EpisodeMetrics;
 use traco_sumo::env::observation::ObservationLayout;
-use traco_sumo::env::sumo::{SumoEnv, SumoEnvConfig};
+use traco_sumo::env::sumo::{StepCommand, SumoEnv, SumoEnvConfig};
 
 /// A straight 200 m two-way road along +x with one 3.5 m lane per direction, and a
 /// scenario config spawning `agents` agents on the eastbound lane, going to its end.
@@ -97,21 +97,84 @@ fn rear_car_at_full_throttle_crashes_into_the_front_one() {
     );
 }
 
+/// Metres from the agent's front bumper to the end of its lane, from SUMO's own report of
+/// its lane and lane position (the raw TraCI values) and the net's lane length.
+fn remaining_on_lane(env: &SumoEnv, id: &AgentId) -> f64 {
+    let agent = env.core().agent(id).unwrap();
+    let lane = &env.core().world().lanes[&agent.lane_id];
+    lane.length - agent.lane_pos
+}
+
 #[test]
 fn full_throttle_to_the_end_succeeds() {
     let dir = tempfile::tempdir().unwrap();
     let mut env = SumoEnv::new(line_scenario(dir.path(), 1)).unwrap();
     env.reset(1).unwrap();
     let id = env.agents()[0].clone();
-    let (o, r, res) = run_until_done(&mut env, &id, |_| [1.0, 0.0], 400);
+    let dt = env.core().scenario().step_length;
+    let top_speed = env.core().scenario().vehicle.max_speed;
+    // The 5 m rule itself: the success comes in the step the front bumper passes 5 m
+    // before the end of the final lane, while SUMO still drives the car; not later, when
+    // SUMO makes the car arrive and drops it at the lane's end.
+    let mut before = f64::NAN;
+    let mut outcome = None;
+    for _ in 0..400 {
+        before = remaining_on_lane(&env, &id);
+        let r = env.step(&all(&env, |_| [1.0, 0.0])).unwrap();
+        if let Some(o) = r.infos[&id].outcome {
+            outcome = Some((o, r.rewards[&id], r.terminations[&id]));
+            break;
+        }
+    }
+    let (o, r, terminated) = outcome.expect("the agent finished");
     assert_eq!(o, Outcome::Success);
     assert_eq!(r, 10.0);
-    assert!(res.terminations[&id]);
+    assert!(terminated);
+    assert!(
+        before > 5.0 && before <= 5.0 + top_speed * dt + 1e-6,
+        "{before:.3} m before the end of the lane one step before the success"
+    );
     assert!(
         !env.agents().contains(&id),
         "a successful agent leaves at once"
     );
     assert_eq!(env.core().num_lingering(), 0);
+}
+
+/// A car SUMO drops mid-edge (here by `vehicle.remove`, as SUMO drops a car it loses) is
+/// lost by the simulator, not a success, although it vanished on its final edge.
+#[test]
+fn a_car_removed_mid_edge_is_lost_not_a_success() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut c = line_scenario(dir.path(), 1);
+    c.respawn = false;
+    let mut env = SumoEnv::new(c).unwrap();
+    env.reset(1).unwrap();
+    let id = env.agents()[0].clone();
+    for _ in 0..20 {
+        let r = env.step(&all(&env, |_| [1.0, 0.0])).unwrap();
+        assert_eq!(r.infos[&id].outcome, None);
+    }
+    let agent = env.core().agent(&id).unwrap();
+    let final_edge = agent.road_id.clone();
+    assert!(
+        remaining_on_lane(&env, &id) > 50.0,
+        "mid-edge: {:.1} m to go",
+        remaining_on_lane(&env, &id)
+    );
+    env.queue_command(StepCommand::Remove { agent: id.clone() });
+    let r = env.step(&all(&env, |_| [1.0, 0.0])).unwrap();
+    assert!(env.core().agent(&id).is_none_or(|a| a.vanished));
+    assert_eq!(
+        r.infos[&id].outcome,
+        Some(Outcome::SimulatorLost),
+        "a car removed on its final edge {final_edge}"
+    );
+    assert!(r.truncations[&id] && !r.terminations[&id]);
+    // No success reward (the dense part of the step's reward stays).
+    assert!(r.rewards[&id] < 10.0, "reward {}", r.rewards[&id]);
+    let m = env.last_episode_metrics().expect("the only agent is gone");
+    assert_eq!((m.successes, m.truncated), (0, 1));
 }
 
 #[test]
@@ -500,16 +563,23 @@ fn forward_lidar_ray_reads_the_gap_to_the_car_ahead() {
         let ids = ids_by_x(&env);
         let rear = env.core().agent(&ids[0]).unwrap();
         let front = env.core().agent(&ids[1]).unwrap();
-        let (c_r, c_f) = (rear.body.center(), front.body.center());
-        let half_len = 4.515 / 2.0;
-        let half_w = 1.852 / 2.0;
-        // Road along +x: the forward ray from the rear car's centre meets the front car's
-        // rear face when the lateral offset is inside its half width.
-        if (c_f.y - c_r.y).abs() >= half_w - 0.05 {
+        // The expected gaps come from SUMO's raw report (lane, position of the front
+        // bumper along the lane, lateral offset) and the vType's size, not from the bodies
+        // the env rebuilt and the lidar scans. One straight lane along +x: lane positions
+        // are x distances, lateral offsets are y distances.
+        assert_eq!(rear.lane_id, front.lane_id);
+        let vtype = &env.core().scenario().vehicle;
+        let (length, half_w) = (vtype.length, vtype.width / 2.0);
+        if (front.pos_lat - rear.pos_lat).abs() >= half_w - 0.05 {
             continue;
         }
-        let gap = (c_f.x - half_len) - c_r.x;
+        // Ray 0 leaves the rear car's centre (half a length behind its front bumper) and
+        // meets the front car's rear face (a length behind its front bumper).
+        let gap = (front.lane_pos - length) - (rear.lane_pos - length / 2.0);
         let expected = (gap / range).min(1.0) as f32;
+        // And the front car's backward ray (ray 36 of 72) from its centre meets the rear
+        // car's front bumper.
+        let gap_back = (front.lane_pos - length / 2.0) - rear.lane_pos;
         let a = all(&env, |_| [-1.0, 0.0]);
         let r = env.step(&a).unwrap();
         let got = r.observations[&ids[0]][lidar.start];
@@ -517,10 +587,11 @@ fn forward_lidar_ray_reads_the_gap_to_the_car_ahead() {
             (got - expected).abs() < 1e-3,
             "seed {seed}: ray 0 reads {got}, gap {gap} m / {range} m = {expected}"
         );
-        // And the front car's backward ray (ray 36 of 72) sees the rear car's front face.
         let back = r.observations[&ids[1]][lidar.start + 36];
-        let gap_back = (c_f.x - half_len) - (c_r.x + half_len) + half_len;
-        assert!((back - (gap_back / range).min(1.0) as f32).abs() < 1e-3);
+        assert!(
+            (back - (gap_back / range).min(1.0) as f32).abs() < 1e-3,
+            "seed {seed}: ray 36 reads {back}, gap {gap_back} m"
+        );
         checked += 1;
     }
     assert!(checked >= 3, "only {checked} seeds put the cars in line");

@@ -36,7 +36,7 @@ use crate::env::metrics::{EfficiencyNorm, EpisodeMetrics, EpisodeTally};
 use crate::env::neighbourhood::{AgentPose, NeighbourFinder};
 use crate::env::observation::{EdgeSensing, LaneSensing, ObservationBuilder, ObservationInputs};
 use crate::env::outcome::{
-    detect_outcome, DestinationStatus, OutcomeInputs, OutcomeRules, RoadBounds,
+    detect_outcome, is_success, DestinationStatus, OutcomeInputs, OutcomeRules, RoadBounds,
 };
 use crate::env::population::{Departure, Population, PopulationConfig};
 use crate::env::reward::{step_reward, RewardConfig, RewardInputs};
@@ -101,6 +101,9 @@ pub enum StepCommand {
         view: String,
         agent: Option<AgentId>,
     },
+    /// `vehicle.remove` of an agent's car: SUMO drops it where it is, as it drops a car it
+    /// loses (fault injection in tests).
+    Remove { agent: AgentId },
     /// `gui.screenshot` of a view, written by SUMO at the end of the step.
     Screenshot {
         view: String,
@@ -730,6 +733,10 @@ impl SumoCore {
                 StepCommand::SetColor { agent, color } if in_sumo(&agent) => {
                     b.vehicle_set_color(&agent.0, color);
                 }
+                StepCommand::Remove { agent } if in_sumo(&agent) => {
+                    b.vehicle_remove(&agent.0, RemoveReason::Vaporized);
+                }
+                StepCommand::Remove { .. } => {}
                 StepCommand::TrackVehicle { view, agent } => match agent {
                     Some(a) if in_sumo(&a) => {
                         b.gui_track_vehicle(&view, &a.0);
@@ -796,42 +803,42 @@ impl SumoCore {
             let toll = agent.toll.as_mut().map(|t| t.update(step, inside));
             let plan = &self.world.routes[agent.route.0][agent.route.1];
             let final_edge = plan.edges.last().map(String::as_str).unwrap_or("");
+            let road = agent.road_bounds(&self.world);
+            let dest_road = self.world.edges.get(final_edge).map(|e| RoadBounds {
+                left: &e.left,
+                right: &e.right,
+            });
+            let remaining = self
+                .world
+                .lanes
+                .get(&agent.lane_id)
+                .map_or(f64::INFINITY, |l| l.length - agent.lane_pos);
+            let inputs = OutcomeInputs {
+                body: &agent.body,
+                road,
+                off_network: agent.off_network,
+                destination: DestinationStatus {
+                    on_final_edge: agent.road_id == final_edge,
+                    remaining_on_final_lane: remaining,
+                    road: dest_road,
+                },
+                collided: self.collisions.contains(&id.0),
+                obstacles: &self.world.obstacles,
+                toll,
+                episode_step: step,
+                agent_steps: agent.steps,
+            };
             let outcome = if agent.vanished {
-                // SUMO dropped the car: at the end of its route that is an arrival.
-                Some(if agent.road_id == final_edge {
+                // SUMO dropped the car. Only the 5 m rule, on its last known state, makes
+                // that a success; anywhere else (removed mid-edge, teleported) the
+                // simulator lost it.
+                Some(if is_success(&self.rules, &inputs) {
                     Outcome::Success
                 } else {
                     Outcome::SimulatorLost
                 })
             } else {
-                let road = agent.road_bounds(&self.world);
-                let dest_road = self.world.edges.get(final_edge).map(|e| RoadBounds {
-                    left: &e.left,
-                    right: &e.right,
-                });
-                let remaining = self
-                    .world
-                    .lanes
-                    .get(&agent.lane_id)
-                    .map_or(f64::INFINITY, |l| l.length - agent.lane_pos);
-                detect_outcome(
-                    &self.rules,
-                    &OutcomeInputs {
-                        body: &agent.body,
-                        road,
-                        off_network: agent.off_network,
-                        destination: DestinationStatus {
-                            on_final_edge: agent.road_id == final_edge,
-                            remaining_on_final_lane: remaining,
-                            road: dest_road,
-                        },
-                        collided: self.collisions.contains(&id.0),
-                        obstacles: &self.world.obstacles,
-                        toll,
-                        episode_step: step,
-                        agent_steps: agent.steps,
-                    },
-                )
+                detect_outcome(&self.rules, &inputs)
             };
             let r = step_reward(
                 &self.reward,
