@@ -149,7 +149,31 @@ fn several_envs_train_side_by_side() {
     assert!(std::fs::read_to_string(r.join("config.toml"))
         .unwrap()
         .contains("envs = 3"));
-    assert!(progress_rows(&r).len() >= 2);
+    let rows = progress_rows(&r);
+    assert!(rows.len() >= 2);
+    // Three envs really ran: the checkpoint holds three counters, each env stepped, and
+    // they add up to the last row's totals.
+    let per_env = env_counters(&r);
+    assert_eq!(per_env.len(), 3, "{per_env:?}");
+    assert!(per_env.iter().all(|c| c.env_steps > 0 && c.agent_steps > 0));
+    let last = rows.last().unwrap();
+    let total: u64 = per_env.iter().map(|c| c.env_steps).sum();
+    assert_eq!(total.to_string(), last[1], "{per_env:?}");
+    let agents: u64 = per_env.iter().map(|c| c.agent_steps).sum();
+    assert_eq!(agents.to_string(), last[2], "{per_env:?}");
+}
+
+/// The per-env counters of a run's last checkpoint.
+fn env_counters(run: &Path) -> Vec<traco_sumo::learn::collector::CollectorCounters> {
+    traco_sumo::learn::checkpoint::load(&run.join("checkpoints/last.ckpt"))
+        .unwrap()
+        .meta
+        .per_env_counters()
+}
+
+/// An evaluation's JSON report.
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
 }
 
 #[test]
@@ -163,14 +187,29 @@ fn eval_prints_the_table_writes_json_and_the_agent_sweep() {
     let out = ok(&["eval", "--run", r, "--episodes", "2", "--seed", "7"]);
     assert!(out.contains("success") && out.contains("safety") && out.contains("efficiency"));
     assert!(out.contains("±"), "mean ± std:\n{out}");
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(run_dir.join("eval-last-s7.json")).unwrap()).unwrap();
+    let first = std::fs::read(run_dir.join("eval-last-s7.json")).unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&first).unwrap();
     let result = &json["results"][0];
     assert_eq!(result["episodes"], 2);
     assert_eq!(result["policy"], "deterministic");
     assert_eq!(result["algorithm"], "traco");
-    assert!(result["success_rate"]["mean"].as_f64().unwrap() >= 0.0);
+    // The success rate is the mean over the episodes of successes / spawned.
+    let episodes = result["per_episode"].as_array().unwrap();
+    assert_eq!(episodes.len(), 2);
+    let rate =
+        |e: &serde_json::Value| e["successes"].as_f64().unwrap() / e["spawned"].as_f64().unwrap();
+    let mean = episodes.iter().map(rate).sum::<f64>() / 2.0;
+    let reported = result["success_rate"]["mean"].as_f64().unwrap();
+    assert!((reported - mean).abs() < 1e-12, "{reported} vs {mean}");
     assert!(result["crashes"].is_u64() && result["out_of_road"].is_u64());
+    // The same evaluation again (same checkpoint, same seed): the same report, byte for byte.
+    ok(&["eval", "--run", r, "--episodes", "2", "--seed", "7"]);
+    let again = std::fs::read(run_dir.join("eval-last-s7.json")).unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&again),
+        String::from_utf8_lossy(&first),
+        "eval with the same seed twice"
+    );
 
     let out = ok(&["eval", "--run", r, "--episodes", "1", "--agents", "2,4,6"]);
     assert!(out.contains("generalization-last-s1000000.csv"), "{out}");
@@ -205,10 +244,34 @@ fn eval_prints_the_table_writes_json_and_the_agent_sweep() {
         "random",
     ]);
     assert!(out.contains("random"));
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(run_dir.join("eval-random-s1000000.json")).unwrap())
-            .unwrap();
-    assert_eq!(json["results"][0]["policy"], "random");
+    let random = read_json(&run_dir.join("eval-random-s1000000.json"));
+    assert_eq!(random["results"][0]["policy"], "random");
+    // The trained policy and the random baseline, on the same episode seeds, play
+    // differently.
+    ok(&["eval", "--run", r, "--episodes", "2"]);
+    let trained = read_json(&run_dir.join("eval-last-s1000000.json"));
+    let episodes = |j: &serde_json::Value| j["results"][0]["per_episode"].clone();
+    let seeds = |j: &serde_json::Value| -> Vec<u64> {
+        let e = episodes(j);
+        e.as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["seed"].as_u64().unwrap())
+            .collect()
+    };
+    assert_eq!(seeds(&trained), seeds(&random));
+    assert_ne!(
+        episodes(&trained),
+        episodes(&random),
+        "the trained policy played exactly like the random baseline"
+    );
+    // `--random` is the hidden alias of `--baseline random`: the same report.
+    let out = ok(&["eval", "--run", r, "--episodes", "2", "--random"]);
+    assert!(out.contains("random"), "{out}");
+    assert_eq!(
+        read_json(&run_dir.join("eval-random-s1000000.json")),
+        random
+    );
     let out = ok(&["eval", "--run", r, "--episodes", "1", "--baseline", "idle"]);
     assert!(out.contains("idle"), "{out}");
     let err = fails(&["eval", "--run", r, "--baseline", "cruise:x"]);
@@ -272,7 +335,13 @@ fn errors_are_clear() {
     let err = fails(&["train", "--config", &bad, "--net", "synthetic", "--out", o]);
     assert!(err.contains(&bad) && err.contains("run.stesp"), "{err}");
 
-    let bad = write_config(tmp.path(), "[learn.ppo]\nminibatch = 5000\n");
+    // A minibatch larger than an agent-step batch. (With the default env-step batches
+    // 5000 is valid, and the run trained its default million steps: hours.) A short run,
+    // so that a check that lets it through fails here at once.
+    let bad = write_config(
+        tmp.path(),
+        "[run]\nsteps = 200\n\n[learn.ppo]\nbatch_unit = \"agent-steps\"\nminibatch = 5000\n",
+    );
     let err = fails(&["train", "--config", &bad, "--net", "synthetic", "--out", o]);
     assert!(err.contains("learn.ppo.minibatch"), "{err}");
     assert!(!out.exists(), "a failed start leaves no run folder");
@@ -476,6 +545,72 @@ fn five_algorithms_train_resume_and_evaluate_on(scenario: &str, agents: usize) {
         let success = result["success_rate"]["mean"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&success), "{what}: {result}");
     }
+}
+
+/// `train --envs 2` on a real SUMO scenario, then `train --resume`: both SUMO envs step
+/// (the checkpoint holds each env's counters, adding up to the progress rows), and the
+/// resumed run gives each env its counters back and goes on from them, in new episodes.
+#[test]
+fn a_two_env_sumo_run_resumes_through_the_cli() {
+    let net = format!(
+        "{}/sumo_nets/bottleneck.net.xml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = write_config(tmp.path(), &sumo_config(&net, "traco", 4));
+    let run_dir = tmp.path().join("run");
+    let r = run_dir.to_str().unwrap();
+    ok(&["train", "--config", &cfg, "--out", r, "--envs", "2"]);
+    let rows = progress_rows(&run_dir);
+    assert!(rows.len() >= 2, "{rows:?}");
+    let check = |rows: &[Vec<String>]| {
+        let per_env = env_counters(&run_dir);
+        assert_eq!(per_env.len(), 2, "{per_env:?}");
+        for c in &per_env {
+            // Several SUMO agents per env step.
+            assert!(
+                c.env_steps > 0 && c.agent_steps > c.env_steps,
+                "{per_env:?}"
+            );
+        }
+        let last = rows.last().unwrap();
+        let total: u64 = per_env.iter().map(|c| c.env_steps).sum();
+        assert_eq!(total.to_string(), last[1], "{per_env:?}");
+        let agents: u64 = per_env.iter().map(|c| c.agent_steps).sum();
+        assert_eq!(agents.to_string(), last[2], "{per_env:?}");
+        per_env
+    };
+    let before = check(&rows);
+    assert!(column(&rows, 1).last().unwrap() >= &FIRST_STEPS);
+
+    let steps = RESUMED_STEPS.to_string();
+    let (_, stderr) = ok_with_stderr(&["train", "--resume", r, "--steps", &steps]);
+    assert!(
+        stderr.contains(&format!(
+            "({} of {RESUMED_STEPS} env steps done)",
+            rows.last().unwrap()[1]
+        )),
+        "{stderr}"
+    );
+    let resumed = progress_rows(&run_dir);
+    assert!(resumed.len() > rows.len());
+    assert_eq!(&resumed[..rows.len()], &rows[..], "old rows kept");
+    for (i, row) in resumed.iter().enumerate() {
+        assert_eq!(row[0], (i + 1).to_string(), "iterations continue");
+    }
+    assert!(column(&resumed, 1).last().unwrap() >= &RESUMED_STEPS);
+    let after = check(&resumed);
+    for (k, (a, b)) in after.iter().zip(&before).enumerate() {
+        assert!(a.env_steps > b.env_steps, "env {k}: {b:?} -> {a:?}");
+        // The resume abandoned the episodes in progress: each env started a new one.
+        assert!(
+            a.episodes_started > b.episodes_started,
+            "env {k}: {b:?} -> {a:?}"
+        );
+    }
+    assert!(std::fs::read_to_string(run_dir.join("config.toml"))
+        .unwrap()
+        .contains("envs = 2"));
 }
 
 #[test]

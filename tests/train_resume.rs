@@ -122,16 +122,60 @@ fn resume_refuses_another_env_count() {
 #[test]
 fn several_envs_share_the_batch_and_count_all_steps() {
     let _guard = TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("last.ckpt");
     let mut one = Trainer::with_envs(envs(1), config(AlgorithmName::Ippo)).unwrap();
     let mut three = Trainer::with_envs(envs(3), config(AlgorithmName::Ippo)).unwrap();
     let r1 = one.iterate().unwrap();
     let r3 = three.iterate().unwrap();
     assert!(r1.agent_steps >= 128 && r3.agent_steps >= 128);
-    // Three envs each take ceil(128 / 3) agent-steps: more env steps in total than one
-    // env needs for the same batch, since each starts with fewer live agents per step.
     assert_eq!(three.env_count(), 3);
-    assert_eq!(three.counters().env_steps, r3.env_steps);
-    let t = three.timings();
+    // Each env took its own share, ceil(128 / 3) = 43 agent-steps in whole env steps (at
+    // most one step's 6 agents more), in an episode of its own; the checkpoint keeps the
+    // counters per env, and they add up to the row's totals.
+    let per_env = three.checkpoint_meta().env_counters;
+    assert_eq!(per_env.len(), 3);
+    for (k, c) in per_env.iter().enumerate() {
+        assert!(
+            (43..43 + 6).contains(&c.agent_steps),
+            "env {k}: {} agent-steps",
+            c.agent_steps
+        );
+        assert!(c.env_steps >= 43 / 6, "env {k}: {c:?}");
+        assert_eq!(c.episodes_started, 1, "env {k}: {c:?}");
+    }
+    let sum = |f: fn(&traco_sumo::learn::collector::CollectorCounters) -> u64| {
+        per_env.iter().map(f).sum::<u64>()
+    };
+    assert_eq!(sum(|c| c.agent_steps), r3.agent_steps);
+    assert_eq!(sum(|c| c.env_steps), r3.env_steps);
+    three.save_checkpoint(&ckpt).unwrap();
+    let saved = traco_sumo::learn::checkpoint::load(&ckpt).unwrap().meta;
+    assert_eq!(
+        saved.env_counters, per_env,
+        "the file holds the per-env counters"
+    );
+    // A resume gives each env its own counters back, and each goes on from them.
+    drop(three);
+    let mut resumed = Trainer::resume_with_envs(envs(3), &ckpt).unwrap();
+    assert_eq!(resumed.checkpoint_meta().env_counters, per_env);
+    resumed.iterate().unwrap();
+    for (k, (after, before)) in resumed
+        .checkpoint_meta()
+        .env_counters
+        .iter()
+        .zip(&per_env)
+        .enumerate()
+    {
+        assert!(after.agent_steps >= before.agent_steps + 43, "env {k}");
+        // The resume abandoned the episode in progress: a new one started.
+        assert_eq!(
+            after.episodes_started,
+            before.episodes_started + 1,
+            "env {k}"
+        );
+    }
+    let t = resumed.timings();
     assert_eq!(t.iterations, 1);
     assert!(t.sampling.as_nanos() > 0 && t.updating.as_nanos() > 0);
 }
