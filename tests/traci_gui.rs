@@ -67,6 +67,26 @@ fn describe(picture: &RgbImage) -> String {
     )
 }
 
+/// How long a test waits for sumo-gui or netedit to do what it was asked (repaint, write
+/// a screenshot, load a net): generous, since a loaded machine slows them down many times;
+/// the waits end as soon as the condition holds.
+const GUI_DEADLINE: Duration = Duration::from_secs(120);
+
+/// Steps the simulation until sumo-gui has written the screenshot `path` completely (it
+/// decodes as an image), up to [`GUI_DEADLINE`].
+async fn step_until_png(client: &mut TraciClient, path: &Path) {
+    let deadline = Instant::now() + GUI_DEADLINE;
+    while image::open(path).is_err() {
+        assert!(
+            Instant::now() < deadline,
+            "sumo-gui wrote no screenshot {} in {GUI_DEADLINE:?}",
+            path.display()
+        );
+        client.simulation_step().await.unwrap();
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
 /// sumo-gui options for `scenario` with a red vehicle type "red".
 fn gui_options(sc: &Scenario, display: &VirtualDisplay, home: &Path) -> LaunchOptions {
     let mut options = sc.options(&["--window-size", WINDOW_SIZE]);
@@ -147,6 +167,9 @@ async fn sumo_gui_tracks_zooms_and_screenshots_a_vehicle() {
     client.execute(&mut batch).await.unwrap().check().unwrap();
 
     batch.clear();
+    // The car stops and stands (at 5 m/s it would leave the 200 m road in 40 s of
+    // simulation): the view and the car stay put however long sumo-gui takes to repaint.
+    batch.vehicle_set_speed("v0", 0.0);
     batch.gui_track_vehicle(DEFAULT_VIEW, "v0");
     batch.gui_set_zoom(DEFAULT_VIEW, 1000.0);
     let zoom = batch.gui_zoom(DEFAULT_VIEW);
@@ -159,10 +182,11 @@ async fn sumo_gui_tracks_zooms_and_screenshots_a_vehicle() {
     assert_eq!(reply.get(tracked).unwrap(), "v0");
 
     // The view recentres on the tracked vehicle when sumo-gui next repaints it, which its GUI
-    // thread does at its own pace (not at every step): step until it has.
+    // thread does at its own pace (not at every step), slower on a loaded machine: step
+    // until it has, up to a deadline.
     let mut batch = Batch::new();
-    let mut seen = Vec::new();
-    for _ in 0..100 {
+    let deadline = Instant::now() + GUI_DEADLINE;
+    loop {
         batch.clear();
         let centre = batch.gui_offset(DEFAULT_VIEW);
         let car = batch.get(vehicle::POSITION, "v0");
@@ -170,16 +194,15 @@ async fn sumo_gui_tracks_zooms_and_screenshots_a_vehicle() {
         let reply = client.execute(&mut batch).await.unwrap();
         let (centre, car) = (reply.get(centre).unwrap(), reply.get(car).unwrap());
         if (centre.x - car.x).abs() < 1e-6 && (centre.y - car.y).abs() < 1e-6 {
-            seen.clear();
             break;
         }
-        seen.push((centre, car));
+        assert!(
+            Instant::now() < deadline,
+            "the view did not follow v0 in {GUI_DEADLINE:?}: last (centre, vehicle) {:?}",
+            (centre, car)
+        );
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
-    assert!(
-        seen.is_empty(),
-        "the view never followed v0: (centre, vehicle) {seen:?}"
-    );
 
     let shot = sc.dir.path().join("shot.png");
     let (width, height) = (800, 600);
@@ -187,8 +210,8 @@ async fn sumo_gui_tracks_zooms_and_screenshots_a_vehicle() {
         .gui_screenshot(DEFAULT_VIEW, &shot.display().to_string(), width, height)
         .await
         .unwrap();
-    // sumo-gui writes it when it next draws the view.
-    client.simulation_step().await.unwrap();
+    // sumo-gui writes it when it next draws the view: step (the car stands) until it has.
+    step_until_png(&mut client, &shot).await;
     let pid = client.process().unwrap().pid();
     client.close().await.unwrap();
     assert!(!alive(pid), "sumo-gui still running after close");
@@ -311,7 +334,7 @@ fn open_scenario_in_sumo_gui(name: &str) -> RgbImage {
             .gui_screenshot(DEFAULT_VIEW, &shot.display().to_string(), 800, 600)
             .await
             .unwrap();
-        client.simulation_step().await.unwrap();
+        step_until_png(&mut client, &shot).await;
         let stderr = client.stderr_tail();
         assert!(!stderr.contains("Error"), "sumo-gui on {name}:\n{stderr}");
         client.close().await.unwrap();
@@ -353,9 +376,22 @@ fn intersection_opens_in_sumo_gui() {
     open_scenario_in_sumo_gui("intersection");
 }
 
+/// True when the X display shows a window whose title starts with `title` (`xwininfo`
+/// lists every window with its name).
+fn has_window(display: &VirtualDisplay, title: &str) -> bool {
+    let out = Command::new("xwininfo")
+        .args(["-display", display.name(), "-root", "-tree"])
+        .output()
+        .expect("xwininfo runs (x11-utils, installed by tools/setup.sh)");
+    String::from_utf8_lossy(&out.stdout).contains(&format!("\"{title}"))
+}
+
 /// netedit 1.15 has no quit-after-load option and its `-c` takes a netedit configuration,
-/// not a `.sumocfg`, so each net is opened as `netedit -s NET -a ADD`: it must still be
-/// running after a few seconds and must have reported no error while loading.
+/// not a `.sumocfg`, so each net is opened as `netedit -v -s NET -a ADD`: the net is
+/// loaded once netedit has said so (`-v`: "Parsing sumo-net ... done", then the
+/// additionals) and its main window carries the net's name ("NAME.net.xml - NETEDIT"),
+/// which is waited for up to a deadline; netedit must still be running then and must have
+/// reported no error.
 #[test]
 fn every_scenario_net_opens_in_netedit() {
     let display = VirtualDisplay::start().expect("Xvfb starts");
@@ -365,6 +401,7 @@ fn every_scenario_net_opens_in_netedit() {
         let log = dir.path().join("netedit.log");
         let log_file = std::fs::File::create(&log).unwrap();
         let child = Command::new("netedit")
+            .arg("-v")
             .arg("-s")
             .arg(nets.join(format!("{name}.net.xml")))
             .arg("-a")
@@ -378,12 +415,31 @@ fn every_scenario_net_opens_in_netedit() {
             .spawn()
             .expect("netedit starts");
         let mut child = Reaped(child);
-        let exited = wait_for(&mut child, Duration::from_secs(4));
+        let title = format!("{name}.net.xml - NETEDIT");
+        let deadline = Instant::now() + GUI_DEADLINE;
+        loop {
+            let text = std::fs::read_to_string(&log).unwrap_or_default();
+            if let Some(status) = child.0.try_wait().expect("wait") {
+                panic!("netedit quit on {name}: {status}\n{text}");
+            }
+            let loaded = text.contains("Parsing sumo-net from")
+                && text.contains("done")
+                && text.contains("loading additionals")
+                && has_window(&display, &title);
+            if loaded {
+                break;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "netedit did not show {title:?} in {GUI_DEADLINE:?}:\n{text}"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
         let text = std::fs::read_to_string(&log).unwrap_or_default();
-        assert!(
-            exited.is_none(),
-            "netedit quit on {name}: {exited:?}\n{text}"
-        );
         assert!(!text.contains("Error"), "netedit on {name}:\n{text}");
+        assert!(
+            child.0.try_wait().expect("wait").is_none(),
+            "netedit quit on {name}:\n{text}"
+        );
     }
 }

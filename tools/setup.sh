@@ -3,7 +3,7 @@
 # what is missing and runs `apt-get update` only when it has something to install.
 set -euo pipefail
 
-PACKAGES=(sumo sumo-tools libtorch-dev libopenblas0-pthread xvfb python3 pkg-config libfontconfig1-dev)
+PACKAGES=(sumo sumo-tools libtorch-dev libopenblas0-pthread xvfb x11-utils python3 pkg-config libfontconfig1-dev)
 
 say() { printf 'setup: %s\n' "$*"; }
 
