@@ -78,25 +78,25 @@ fn placed(env: &SumoEnv, first: &str, second: &str) -> Option<(AgentId, AgentId)
         .then_some((a, b))
 }
 
-/// Drives both agents to a standstill with their fronts at `pos`.
-fn stop_both(env: &mut SumoEnv, a: &AgentId, b: &AgentId, pos: f64) {
+/// Drives agent `a` to a standstill with its front at lane position `pos_a`, `b` at `pos_b`.
+fn stop_both(env: &mut SumoEnv, a: &AgentId, pos_a: f64, b: &AgentId, pos_b: f64) {
     let plan: BTreeMap<AgentId, Drive> = [
-        (a.clone(), Drive::StopAt(pos)),
-        (b.clone(), Drive::StopAt(pos)),
+        (a.clone(), Drive::StopAt(pos_a)),
+        (b.clone(), Drive::StopAt(pos_b)),
     ]
     .into();
     for _ in 0..400 {
         let r = env.step(&actions(env, &plan)).unwrap();
         assert!(r.infos.values().all(|i| i.outcome.is_none()), "{r:?}");
-        let still = |id: &AgentId| {
+        let still = |id: &AgentId, pos: f64| {
             let x = env.core().agent(id).unwrap();
-            x.speed < 0.01 && (x.lane_pos - pos).abs() < 1.0
+            x.speed < 0.01 && (x.lane_pos - pos).abs() < 0.5
         };
-        if still(a) && still(b) {
+        if still(a, pos_a) && still(b, pos_b) {
             return;
         }
     }
-    panic!("the agents did not stop at {pos}");
+    panic!("the agents did not stop at {pos_a} and {pos_b}");
 }
 
 /// Centre of a car from SUMO's raw values: its front-bumper position and navigational angle
@@ -155,10 +155,13 @@ fn the_lidar_sees_a_car_standing_on_a_crossing_arm() {
         if env.core().agent(&ego).unwrap().lane_index != 1 {
             continue;
         }
-        stop_both(&mut env, &ego, &other, BEFORE_MOUTH);
+        // The ego 10 m before its mouth, the crossing car 5 m before its own: their bodies
+        // are 35-38 m apart. (With both 10 m out they are 39-41 m apart, at the edge of
+        // the lidar's 40 m.)
+        stop_both(&mut env, &ego, BEFORE_MOUTH, &other, BEFORE_MOUTH + 5.0);
         let r = env.step(&actions(&env, &BTreeMap::new())).unwrap();
         let (ray, centres) = ray_towards(&env, &ego, &other);
-        assert!(centres > 30.0 && centres < 40.0, "{centres}");
+        assert!(centres > 35.0 && centres < 39.0, "{centres}");
         assert_seen(&env, &r.observations[&ego], ray, centres, "crossing car");
         return;
     }
@@ -208,7 +211,21 @@ fn cars_that_meet_inside_the_junction_crash() {
         let Some((a, b)) = placed(&env, "e_in", "n_in") else {
             continue;
         };
-        stop_both(&mut env, &a, &b, 58.0);
+        // Stop each where its front is 24 m from the point where the two paths cross (the
+        // arms are not symmetric for a crossing, traffic keeps right), then release both at
+        // once with the same speed profile: they reach it together. e_in runs westwards
+        // from x = 77, n_in southwards from y = 77 (60 m lanes); the paths cross at the
+        // x of the northern car's lane and the y of the eastern car's lane.
+        const TO_CROSSING: f64 = 24.0;
+        let x_b = env.core().agent(&b).unwrap().body.center().x;
+        let y_a = env.core().agent(&a).unwrap().body.center().y;
+        stop_both(
+            &mut env,
+            &a,
+            77.0 - x_b - TO_CROSSING,
+            &b,
+            77.0 - y_a - TO_CROSSING,
+        );
         let plan: BTreeMap<AgentId, Drive> =
             [(a.clone(), Drive::Hold(5.0)), (b.clone(), Drive::Hold(5.0))].into();
         for _ in 0..200 {
