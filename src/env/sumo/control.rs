@@ -4,7 +4,11 @@
 //!   sent as `setSpeed(v + a dt)` (clamped to [0, max speed]). With speed mode 32 SUMO applies
 //!   a set speed exactly in that step, while `setAcceleration` is spread over `d + dt`
 //!   (TRACI.md §6: a = 2 gave 1.818 m/s²), so setSpeed is the exact choice.
-//! - Lateral: `changeSublane(a1 x max_lateral_speed x dt)` metres (+ = left), with lane change
+//! - Lateral: `changeSublane(a1 x min(max_lateral_speed, v) x dt)` metres (+ = left), `v`
+//!   the speed held in the step: a car moves sideways only while it moves forwards, at
+//!   most as fast as it moves forwards (a 45 degree track). Without that bound a standing
+//!   car slid sideways into its neighbour, which no steered car (MetaDrive's) can do.
+//!   Lane change
 //!   mode 0 so SUMO never steers on its own. SUMO's sub-lane model keeps a car inside its
 //!   edge (it stops the manoeuvre where the body touches the outer lane border), so a move
 //!   that would take the body across the road's outer boundary is instead executed exactly
@@ -66,7 +70,7 @@ impl Control {
             0.0
         };
         let speed = (v0 + accel * self.dt).clamp(0.0, self.max_speed);
-        let lateral = lat * self.max_lateral_speed * self.dt;
+        let lateral = lat * self.max_lateral_speed.min(speed) * self.dt;
         let mut exit_to = None;
         if let Some(b) = bounds {
             if lateral != 0.0 {
@@ -115,7 +119,10 @@ mod tests {
         assert!((c.command([-1.0, 0.0], 10.0, &body, f, None).speed - 9.55).abs() < 1e-9);
         assert_eq!(c.command([-1.0, 0.0], 0.1, &body, f, None).speed, 0.0);
         assert_eq!(c.command([1.0, 0.0], 22.2, &body, f, None).speed, 22.2);
-        assert!((c.command([0.0, -0.5], 0.0, &body, f, None).lateral + 0.05).abs() < 1e-12);
+        assert!((c.command([0.0, -0.5], 10.0, &body, f, None).lateral + 0.05).abs() < 1e-12);
+        // Sideways only while moving forwards, at most as fast.
+        assert_eq!(c.command([-1.0, 1.0], 0.0, &body, f, None).lateral, 0.0);
+        assert!((c.command([0.0, 1.0], 0.5, &body, f, None).lateral - 0.05).abs() < 1e-12);
     }
 
     #[test]
@@ -131,15 +138,15 @@ mod tests {
         let body = OrientedRect::new(Point2::new(0.0, -0.8), 0.0, 4.5, 1.8).unwrap();
         let f = Point2::new(2.25, -0.8);
         assert!(c
-            .command([0.0, -1.0], 0.0, &body, f, Some(b))
+            .command([0.0, -1.0], 5.0, &body, f, Some(b))
             .exit_to
             .is_some());
         assert!(c
-            .command([0.0, 1.0], 0.0, &body, f, Some(b))
+            .command([0.0, 1.0], 5.0, &body, f, Some(b))
             .exit_to
             .is_none());
         assert!(c
-            .command([0.0, -0.2], 0.0, &body, f, Some(b))
+            .command([0.0, -0.2], 5.0, &body, f, Some(b))
             .exit_to
             .is_none());
     }
