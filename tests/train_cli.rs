@@ -511,7 +511,13 @@ fn shipped_configs_parse_with_copo_agent_counts() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("configs/{name}.toml"));
         let c = RunConfig::from_file(&path).unwrap().resolve(name).unwrap();
         assert_eq!(c.env.agents, Some(agents), "{name}");
-        assert_eq!(c.learn.ppo.train_batch, 2000);
+        // Batches count environment steps, as CoPO's runs did.
+        assert_eq!(
+            c.learn.ppo.batch_unit,
+            traco_sumo::learn::config::BatchUnit::EnvSteps,
+            "{name}"
+        );
+        assert!(c.learn.ppo.train_batch >= 500, "{name}");
         assert!(c.env.net.unwrap().ends_with(&format!("{name}.net.xml")));
     }
 }
