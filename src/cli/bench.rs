@@ -1,6 +1,6 @@
 //! `traco-sumo bench`: performance measurements against a baseline measured in the same run.
 
-use super::bench_train;
+use super::{bench_train, net_arg};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 use traco_sumo::bench::env::{self, BenchPolicy, BenchSchedule, EnvBenchConfig};
@@ -17,8 +17,8 @@ pub struct Bench {
 pub enum Which {
     /// Environment steps/s on K SUMO instances, and where the time goes (per instance).
     Env {
-        /// The network (a generated scenario or any .net.xml).
-        #[arg(long, default_value = "sumo_nets/tollgate.net.xml")]
+        /// The network: a bundled scenario's name or any .net.xml file.
+        #[arg(long, default_value = "tollgate")]
         net: PathBuf,
         /// SUMO instances stepped concurrently.
         #[arg(long, default_value_t = 1)]
@@ -70,6 +70,7 @@ pub fn run(bench: Bench) -> anyhow::Result<()> {
             policy,
             schedule,
         } => {
+            let net = net_arg::net_file(&net)?;
             eprintln!(
                 "bench env: {} x {envs} instance(s) x {steps} steps, {policy} actions, {schedule}",
                 net.display()

@@ -16,6 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use traco_sumo::fcd::parse::maybe_gunzip;
 use traco_sumo::fcd::plot::{TimeSpaceRecorder, TrailOptions, TrajectoryRecorder};
 use traco_sumo::fcd::{FcdError, FcdReader, SummaryBuilder, SummaryOptions, Timestep};
+use traco_sumo::scenario::bundled::BundledNet;
 use traco_sumo::scenario::Network;
 
 /// Summarise an FCD trace (`sumo --fcd-output`): travel times, distances, speeds, stops,
@@ -24,8 +25,9 @@ use traco_sumo::scenario::Network;
 pub struct FcdSummaryArgs {
     /// The trace (.xml or .xml.gz); `-` reads stdin.
     pub trace: PathBuf,
-    /// The network, drawn under the trajectories; default: the trace header's net-file,
-    /// if it exists.
+    /// The network, drawn under the trajectories (a bundled scenario's name or a .net.xml
+    /// file); default: the trace header's net-file if it exists, else the bundled scenario
+    /// of that name.
     #[arg(long)]
     pub net: Option<PathBuf>,
     /// Output folder for summary.csv, summary.json, trajectories.png, time_space.png;
@@ -224,7 +226,8 @@ fn find_net(
     from_header: Option<&str>,
     trace: &Path,
 ) -> anyhow::Result<Option<Network>> {
-    if let Some(path) = given {
+    if let Some(given) = given {
+        let path = &super::net_arg::net_file(given)?;
         return Network::read(path)
             .map(Some)
             .with_context(|| format!("reading the network {}", path.display()));
@@ -251,6 +254,15 @@ fn find_net(
                 }
             }
         }
+    }
+    if let Some(bundled) = BundledNet::named(name) {
+        let path = bundled.materialise()?;
+        eprintln!(
+            "note: the trace's net-file '{name}' was not found; drawing the bundled {}",
+            bundled.kind.name()
+        );
+        // The error names the file.
+        return Ok(Some(Network::read(&path)?));
     }
     eprintln!("note: the trace's net-file '{name}' was not found; pass --net to draw lanes");
     Ok(None)

@@ -6,6 +6,7 @@ mod bench_train;
 mod eval;
 mod export_fcd;
 mod fcd_summary;
+mod net_arg;
 mod nets;
 mod replay;
 mod train;

@@ -1,4 +1,5 @@
-//! `traco-sumo nets`: generate the scenario networks, draw or describe a network.
+//! `traco-sumo nets`: list the bundled scenarios, generate their networks, draw or
+//! describe a network.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -6,7 +7,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
+use traco_sumo::scenario::bundled::{self, BUNDLED};
 use traco_sumo::scenario::{draw, generate, Scenario};
+
+use super::net_arg;
 
 /// Generate, draw or describe SUMO networks.
 #[derive(Debug, Args)]
@@ -17,6 +21,8 @@ pub struct NetsArgs {
 
 #[derive(Debug, Subcommand)]
 pub enum NetsCommand {
+    /// List the scenarios built into the binary (usable as `--net NAME` from any folder).
+    List,
     /// Write the four scenario networks (.net.xml, .sumocfg, .add.xml) with netconvert.
     Generate {
         /// Output folder.
@@ -25,7 +31,7 @@ pub enum NetsCommand {
     },
     /// Render a network with its spawn slots, destinations and zones to a PNG.
     Draw {
-        /// The .net.xml file.
+        /// The network: a bundled scenario's name or a .net.xml file.
         net: PathBuf,
         /// The PNG to write.
         #[arg(short, long)]
@@ -39,7 +45,9 @@ pub enum NetsCommand {
     },
     /// Print the resolved scenario of a network (agents, spawn slots, routes, zones).
     Info {
+        /// The network: a bundled scenario's name or a .net.xml file.
         net: PathBuf,
+        /// A scenario config (TOML); default: built in for the four, generic otherwise.
         #[arg(long)]
         config: Option<PathBuf>,
     },
@@ -47,6 +55,11 @@ pub enum NetsCommand {
 
 pub fn run(args: NetsArgs) -> anyhow::Result<()> {
     match args.command {
+        NetsCommand::List => {
+            // A closed pipe (`| head`) is not worth a panic: write once, ignore the error.
+            let _ = std::io::stdout().lock().write_all(list().as_bytes());
+            Ok(())
+        }
         NetsCommand::Generate { out } => {
             for path in generate::generate_all(&out).context("generating the scenario networks")? {
                 println!("wrote {}", path.display());
@@ -59,18 +72,39 @@ pub fn run(args: NetsArgs) -> anyhow::Result<()> {
             config,
             width,
         } => {
-            let scenario = Scenario::load(&net, config.as_deref())?;
+            let scenario = Scenario::load(&net_arg::net_file(&net)?, config.as_deref())?;
             draw::draw_png(&scenario, &output, width)?;
             println!("wrote {}", output.display());
             Ok(())
         }
         NetsCommand::Info { net, config } => {
-            let s = Scenario::load(&net, config.as_deref())?;
+            let s = Scenario::load(&net_arg::net_file(&net)?, config.as_deref())?;
             // A closed pipe (`| head`) is not worth a panic: write once, ignore the error.
             let _ = std::io::stdout().lock().write_all(describe(&s).as_bytes());
             Ok(())
         }
     }
+}
+
+/// The bundled scenarios: name, agents, one line each, and where their files go.
+fn list() -> String {
+    let mut out = format!("{:<14} {:>6}  description\n", "name", "agents");
+    for net in &BUNDLED {
+        let agents = net.agents().map_or("-".to_string(), |a| a.to_string());
+        let _ = writeln!(
+            out,
+            "{:<14} {agents:>6}  {}",
+            net.kind.name(),
+            net.description
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nuse: traco-sumo train --net NAME (from any folder; an existing file of that name wins)\n\
+         files (.net.xml, .add.xml, .sumocfg) are written when first used, to {}",
+        bundled::cache_dir().display()
+    );
+    out
 }
 
 /// A readable summary of a resolved scenario.

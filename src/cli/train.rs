@@ -12,10 +12,14 @@ use traco_sumo::learn::metrics::ProgressRow;
 use traco_sumo::learn::run::{RunConfig, RunDir, TrainSession};
 use traco_sumo::learn::AlgorithmName;
 
+use super::net_arg;
+
 /// Settings shared by `train` and `bench train`: which config, and what overrides it.
 #[derive(Debug, Args, Clone, Default)]
 pub struct ConfigArgs {
-    /// The network: a .net.xml path, or `synthetic` for the synthetic test track.
+    /// The network: a bundled scenario by name (bottleneck, tollgate, parking,
+    /// intersection; `tollgate.net.xml` works too), a .net.xml path (an existing file wins
+    /// over a bundled name), or `synthetic` for the synthetic test track.
     #[arg(long)]
     pub net: Option<String>,
     /// Algorithm: ippo, mfpo, copo, traco or traco-nocaf.
@@ -40,15 +44,21 @@ pub struct ConfigArgs {
 }
 
 impl ConfigArgs {
-    /// The config file (or built-in config) with the flags applied, resolved.
+    /// The config file (or built-in config) with the flags applied, resolved. The net is
+    /// resolved too (a file, or a bundled scenario: see `net_arg`), said on stderr, and
+    /// recorded in the config in a form that works from any folder.
     pub fn resolve(&self) -> anyhow::Result<RunConfig> {
         let (mut config, origin) = match &self.config {
             Some(path) => (RunConfig::from_file(path)?, path.display().to_string()),
             None => match self.net.as_deref().and_then(factory::scenario_kind_of) {
-                Some(kind) => (
-                    RunConfig::builtin(kind).expect("the four scenarios have configs"),
-                    format!("configs/{}.toml (built in)", kind.name()),
-                ),
+                Some(kind) => {
+                    let mut config =
+                        RunConfig::builtin(kind).expect("the four scenarios have configs");
+                    // Its `configs/scenarios/<name>.toml` is the built-in spec: do not look
+                    // for that file relative to the working folder.
+                    config.env.scenario = None;
+                    (config, format!("configs/{}.toml (built in)", kind.name()))
+                }
                 None => (RunConfig::default(), "built-in defaults".to_string()),
             },
         };
@@ -58,6 +68,15 @@ impl ConfigArgs {
                 config.env.scenario = None;
                 config.env.net = Some(net.clone());
             }
+        }
+        if let Some(net) = config
+            .env
+            .net
+            .as_deref()
+            .filter(|n| *n != factory::SYNTHETIC)
+        {
+            let resolved = net_arg::resolve_and_announce(Path::new(net))?;
+            config.env.net = Some(net_arg::recorded(&resolved));
         }
         if let Some(algo) = &self.algo {
             config.learn.algorithm = algo.parse::<AlgorithmName>()?;

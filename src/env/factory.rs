@@ -14,6 +14,7 @@ use super::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, StepResul
 use super::error::EnvError;
 use super::sumo::{SumoEnv, SumoEnvConfig};
 use super::synthetic::{SyntheticConfig, SyntheticError, SyntheticTrack};
+use crate::scenario::bundled::{resolve_net, NetLookupError};
 use crate::scenario::{ScenarioError, ScenarioKind};
 
 /// The `--net` value that selects the synthetic test track instead of a SUMO network.
@@ -25,7 +26,9 @@ pub enum EnvSource {
     /// The synthetic track (a test fixture, no SUMO).
     Synthetic,
     /// A SUMO network, with an optional scenario spec (TOML; default: built in for the four
-    /// scenarios, generic for any other net).
+    /// scenarios, generic for any other net). `net` is a file, or a bundled scenario's name
+    /// (`tollgate`, `sumo_nets/tollgate.net.xml` from any folder): see
+    /// [`crate::scenario::bundled::resolve_net`], which [`build_envs`] applies.
     Sumo {
         net: PathBuf,
         scenario: Option<PathBuf>,
@@ -33,7 +36,7 @@ pub enum EnvSource {
 }
 
 impl EnvSource {
-    /// `synthetic` or a path to a `.net.xml`.
+    /// `synthetic`, a path to a `.net.xml`, or a bundled scenario's name.
     pub fn from_net(net: &str, scenario: Option<PathBuf>) -> Self {
         if net == SYNTHETIC {
             EnvSource::Synthetic
@@ -93,6 +96,9 @@ pub struct EnvSpec {
 pub enum FactoryError {
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// The net is neither a file nor a bundled scenario, or its bundled copy failed.
+    #[error(transparent)]
+    Net(#[from] NetLookupError),
     /// The SUMO-backed environment could not be set up (scenario, config, spawn slots).
     #[error(transparent)]
     Sumo(#[from] EnvError),
@@ -190,7 +196,8 @@ fn sumo_config_of(
         })
         .transpose()?;
     Ok(SumoEnvConfig {
-        net: net.to_path_buf(),
+        // The user's file when it exists, else the bundled scenario it names.
+        net: resolve_net(net)?.path,
         scenario_config: scenario.map(Path::to_path_buf),
         num_agents: spec.agents,
         horizon,

@@ -7,6 +7,8 @@
 //! - Reading: [`net::Network`] parses any `.net.xml`; [`Scenario::load`] pairs it with a
 //!   [`spec::ScenarioSpec`] (built in for the four, from fringe edges for any other net,
 //!   see [`generic`]) and resolves spawn slots, routes, the toll block, booths and spaces.
+//! - Bundling: [`bundled`] builds the four scenarios' files into the binary and resolves a
+//!   `--net` value (a file, or a bundled name such as `tollgate`) to a file SUMO can read.
 //!
 //! ```no_run
 //! use traco_sumo::scenario::Scenario;
@@ -17,6 +19,7 @@
 //! ```
 
 pub mod bottleneck;
+pub mod bundled;
 pub mod draw;
 pub mod error;
 pub mod generate;
