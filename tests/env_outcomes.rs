@@ -328,7 +328,7 @@ fn check_lanes_and_episode(
     drive: &TollDrive,
     run: &TollRun,
     seed: u64,
-    counts: (u64, u64, u64),
+    counts: (usize, usize, usize),
 ) {
     assert!(
         only_open_lanes(env, run),

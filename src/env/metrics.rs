@@ -3,11 +3,12 @@
 //! - success rate = successes / agents spawned in the episode;
 //! - safety = share of spawned agents that did not crash (the paper's non-collision rate);
 //! - efficiency = (N_success - N_failure) / T, where failures are crashes, out of road and toll
-//!   violations (truncated agents are neither), and T is the episode length in steps by
-//!   default. The reference normalises by a fixed 1000 steps: [`EfficiencyNorm::FixedSteps`].
+//!   violations (truncated agents are neither), and T is the episode length in steps
+//!   ([`EpisodeMetrics::efficiency`]). The reference normalises by a fixed 1000 steps:
+//!   [`EpisodeMetrics::efficiency_with`] and [`EfficiencyNorm::FixedSteps`].
 //!
-//! Out-of-road counts include toll violations, as in the reference; they are also counted
-//! on their own.
+//! Out-of-road counts leave toll violations out (they are counted on their own);
+//! [`EpisodeMetrics::out_of_road_total`] adds them, as the reference counts them.
 
 use std::io::Write;
 use std::path::Path;
@@ -16,42 +17,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::api::Outcome;
 use crate::env::error::EnvError;
-
-/// Counts gathered while an episode runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct EpisodeTally {
-    pub spawned: u64,
-    pub successes: u64,
-    pub crashes: u64,
-    /// Left the road (toll violations not included here).
-    pub out_of_road: u64,
-    pub toll_violations: u64,
-    /// Horizon or simulator lost.
-    pub truncated: u64,
-}
-
-impl EpisodeTally {
-    /// An agent entered the episode.
-    pub fn record_spawn(&mut self) {
-        self.spawned += 1;
-    }
-
-    /// An agent finished with `outcome`.
-    pub fn record_outcome(&mut self, outcome: Outcome) {
-        match outcome {
-            Outcome::Success => self.successes += 1,
-            Outcome::Crash => self.crashes += 1,
-            Outcome::OutOfRoad => self.out_of_road += 1,
-            Outcome::TollViolation => self.toll_violations += 1,
-            Outcome::Horizon | Outcome::SimulatorLost => self.truncated += 1,
-        }
-    }
-
-    /// Crashes, out of road and toll violations.
-    pub fn failures(&self) -> u64 {
-        self.crashes + self.out_of_road + self.toll_violations
-    }
-}
 
 /// What efficiency is divided by.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -64,69 +29,97 @@ pub enum EfficiencyNorm {
     FixedSteps(u64),
 }
 
-/// One episode's metrics; also the CSV row (the fields in [`EpisodeMetrics::CSV_HEADER`] order).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// What happened in one episode, counted from the agents' [`Outcome`]s: the one metrics
+/// type of the environment (`SumoEnv::last_episode_metrics`), the learner's collector and
+/// evaluation (`learn::metrics` re-exports it). The rates are methods, so a count and a
+/// rate can never disagree; the CSV row adds them ([`EpisodeMetrics::CSV_HEADER`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeMetrics {
-    pub episode: u64,
+    /// The seed the episode was reset with.
     pub seed: u64,
-    /// Episode length, steps.
-    pub length: u64,
-    pub spawned: u64,
-    pub successes: u64,
-    pub crashes: u64,
-    /// Out of road including toll violations.
-    pub out_of_road: u64,
-    pub toll_violations: u64,
-    pub truncated: u64,
-    pub success_rate: f64,
-    pub safety: f64,
-    pub efficiency: f64,
+    /// Environment steps the episode lasted (T).
+    pub length: usize,
+    /// Agents that appeared in the episode.
+    pub spawned: usize,
+    pub successes: usize,
+    pub crashes: usize,
+    /// Left the road (toll violations not included; see [`EpisodeMetrics::out_of_road_total`]).
+    pub out_of_road: usize,
+    pub toll_violations: usize,
+    /// Agents cut off by the horizon or a lost simulator.
+    pub truncated: usize,
+    /// Sum of all agents' rewards.
+    pub total_reward: f64,
 }
 
 impl EpisodeMetrics {
-    /// The CSV header matching [`EpisodeMetrics::to_csv_row`].
-    pub const CSV_HEADER: &'static str = "episode,seed,length,spawned,successes,crashes,out_of_road,toll_violations,truncated,success_rate,safety,efficiency";
+    /// The CSV header matching [`EpisodeMetrics::to_csv_row`]: the fields, then the rates.
+    pub const CSV_HEADER: &'static str = "seed,length,spawned,successes,crashes,out_of_road,toll_violations,truncated,total_reward,success_rate,safety,efficiency";
 
-    /// Metrics from an episode's tally. With nobody spawned the success rate is 0 and safety
-    /// 1 (nobody crashed); with a zero length efficiency is 0: no NaN reaches a log.
-    pub fn from_tally(
-        episode: u64,
-        seed: u64,
-        length: u64,
-        tally: &EpisodeTally,
-        norm: EfficiencyNorm,
-    ) -> Self {
-        let spawned = tally.spawned as f64;
-        let (success_rate, safety) = if tally.spawned == 0 {
-            (0.0, 1.0)
-        } else {
-            (
-                tally.successes as f64 / spawned,
-                1.0 - tally.crashes as f64 / spawned,
-            )
-        };
+    /// An agent entered the episode.
+    pub fn record_spawn(&mut self) {
+        self.spawned += 1;
+    }
+
+    /// Counts one finished agent.
+    pub fn record_outcome(&mut self, outcome: Outcome) {
+        match outcome {
+            Outcome::Success => self.successes += 1,
+            Outcome::Crash => self.crashes += 1,
+            Outcome::OutOfRoad => self.out_of_road += 1,
+            Outcome::TollViolation => self.toll_violations += 1,
+            Outcome::Horizon | Outcome::SimulatorLost => self.truncated += 1,
+        }
+    }
+
+    /// Agents that reached their destination / agents spawned (0 with nobody spawned).
+    pub fn success_rate(&self) -> f64 {
+        ratio(self.successes, self.spawned)
+    }
+
+    /// Share of spawned agents that did not crash (the paper's non-collision rate; 1 with
+    /// nobody spawned: nobody crashed).
+    pub fn safety(&self) -> f64 {
+        if self.spawned == 0 {
+            return 1.0;
+        }
+        1.0 - ratio(self.crashes, self.spawned)
+    }
+
+    /// Failures: crashes, out of road, toll violations (truncations are neither success
+    /// nor failure).
+    pub fn failures(&self) -> usize {
+        self.crashes + self.out_of_road + self.toll_violations
+    }
+
+    /// Out of road including toll violations, as the reference counts them.
+    pub fn out_of_road_total(&self) -> usize {
+        self.out_of_road + self.toll_violations
+    }
+
+    /// (N_success - N_failure) / T, T the episode length in steps (0 for an empty episode).
+    pub fn efficiency(&self) -> f64 {
+        self.efficiency_with(EfficiencyNorm::EpisodeLength)
+    }
+
+    /// (N_success - N_failure) / T with T as `norm` says (the reference: a fixed 1000).
+    pub fn efficiency_with(&self, norm: EfficiencyNorm) -> f64 {
         let t = match norm {
-            EfficiencyNorm::EpisodeLength => length,
+            EfficiencyNorm::EpisodeLength => self.length as u64,
             EfficiencyNorm::FixedSteps(n) => n,
         };
-        let efficiency = if t == 0 {
+        if t == 0 {
+            return 0.0;
+        }
+        (self.successes as f64 - self.failures() as f64) / t as f64
+    }
+
+    /// Mean reward per spawned agent.
+    pub fn reward_per_agent(&self) -> f64 {
+        if self.spawned == 0 {
             0.0
         } else {
-            (tally.successes as f64 - tally.failures() as f64) / t as f64
-        };
-        EpisodeMetrics {
-            episode,
-            seed,
-            length,
-            spawned: tally.spawned,
-            successes: tally.successes,
-            crashes: tally.crashes,
-            out_of_road: tally.out_of_road + tally.toll_violations,
-            toll_violations: tally.toll_violations,
-            truncated: tally.truncated,
-            success_rate,
-            safety,
-            efficiency,
+            self.total_reward / self.spawned as f64
         }
     }
 
@@ -134,7 +127,6 @@ impl EpisodeMetrics {
     pub fn to_csv_row(&self) -> String {
         format!(
             "{},{},{},{},{},{},{},{},{},{},{},{}",
-            self.episode,
             self.seed,
             self.length,
             self.spawned,
@@ -143,10 +135,19 @@ impl EpisodeMetrics {
             self.out_of_road,
             self.toll_violations,
             self.truncated,
-            self.success_rate,
-            self.safety,
-            self.efficiency
+            self.total_reward,
+            self.success_rate(),
+            self.safety(),
+            self.efficiency()
         )
+    }
+}
+
+fn ratio(a: usize, b: usize) -> f64 {
+    if b == 0 {
+        0.0
+    } else {
+        a as f64 / b as f64
     }
 }
 
@@ -272,11 +273,11 @@ impl MetricsAggregator {
 
     /// Adds one episode.
     pub fn push(&mut self, m: &EpisodeMetrics) {
-        self.success_rate.push(m.success_rate);
-        self.safety.push(m.safety);
-        self.efficiency.push(m.efficiency);
+        self.success_rate.push(m.success_rate());
+        self.safety.push(m.safety());
+        self.efficiency.push(m.efficiency());
         self.crashes.push(m.crashes as f64);
-        self.out_of_road.push(m.out_of_road as f64);
+        self.out_of_road.push(m.out_of_road_total() as f64);
     }
 
     /// The summary so far.
@@ -296,21 +297,25 @@ impl MetricsAggregator {
 mod tests {
     use super::*;
 
-    fn tally(outcomes: &[Outcome], spawned: u64) -> EpisodeTally {
-        let mut t = EpisodeTally::default();
+    fn episode(outcomes: &[Outcome], spawned: usize, length: usize) -> EpisodeMetrics {
+        let mut m = EpisodeMetrics {
+            seed: 42,
+            length,
+            ..Default::default()
+        };
         for _ in 0..spawned {
-            t.record_spawn();
+            m.record_spawn();
         }
         for &o in outcomes {
-            t.record_outcome(o);
+            m.record_outcome(o);
         }
-        t
+        m
     }
 
     #[test]
     fn episode_metrics_by_hand() {
         use Outcome::*;
-        let t = tally(
+        let m = episode(
             &[
                 Success,
                 Success,
@@ -322,40 +327,47 @@ mod tests {
                 Horizon,
             ],
             10,
+            500,
         );
-        let m = EpisodeMetrics::from_tally(3, 42, 500, &t, EfficiencyNorm::EpisodeLength);
-        assert_eq!(m.success_rate, 0.3);
-        assert_eq!(m.safety, 0.9);
-        assert_eq!(m.out_of_road, 2);
+        assert_eq!(m.success_rate(), 0.3);
+        assert_eq!(m.safety(), 0.9);
+        assert_eq!((m.out_of_road, m.out_of_road_total()), (1, 2));
         assert_eq!(m.toll_violations, 1);
         assert_eq!(m.truncated, 2);
+        assert_eq!(m.failures(), 3);
         // (3 - 3) / 500
-        assert_eq!(m.efficiency, 0.0);
-        let t = tally(&[Success, Success, Success, Success, Crash], 5);
-        let m = EpisodeMetrics::from_tally(0, 0, 600, &t, EfficiencyNorm::EpisodeLength);
-        assert!((m.efficiency - 3.0 / 600.0).abs() < 1e-12);
-        let m = EpisodeMetrics::from_tally(0, 0, 600, &t, EfficiencyNorm::FixedSteps(1000));
-        assert!((m.efficiency - 0.003).abs() < 1e-12);
+        assert_eq!(m.efficiency(), 0.0);
+        let m = episode(&[Success, Success, Success, Success, Crash], 5, 600);
+        assert!((m.efficiency() - 3.0 / 600.0).abs() < 1e-12);
+        let fixed = m.efficiency_with(EfficiencyNorm::FixedSteps(1000));
+        assert!((fixed - 0.003).abs() < 1e-12);
+        let m = EpisodeMetrics {
+            total_reward: 12.5,
+            ..m
+        };
+        assert_eq!(m.reward_per_agent(), 2.5);
     }
 
     #[test]
     fn empty_episode_has_no_nan() {
-        let m = EpisodeMetrics::from_tally(
-            0,
-            0,
-            0,
-            &EpisodeTally::default(),
-            EfficiencyNorm::EpisodeLength,
+        let m = EpisodeMetrics::default();
+        assert_eq!(
+            (
+                m.success_rate(),
+                m.safety(),
+                m.efficiency(),
+                m.reward_per_agent()
+            ),
+            (0.0, 1.0, 0.0, 0.0)
         );
-        assert_eq!((m.success_rate, m.safety, m.efficiency), (0.0, 1.0, 0.0));
+        assert_eq!(m.efficiency_with(EfficiencyNorm::FixedSteps(0)), 0.0);
     }
 
     #[test]
     fn csv_and_json_round_trip() {
-        let t = tally(&[Outcome::Success, Outcome::Crash], 4);
         let rows = vec![
-            EpisodeMetrics::from_tally(0, 1, 100, &t, EfficiencyNorm::EpisodeLength),
-            EpisodeMetrics::from_tally(1, 2, 200, &t, EfficiencyNorm::EpisodeLength),
+            episode(&[Outcome::Success, Outcome::Crash], 4, 100),
+            episode(&[Outcome::Success, Outcome::Crash], 4, 200),
         ];
         let mut csv = Vec::new();
         write_csv(&mut csv, &rows).unwrap();
@@ -363,19 +375,19 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 3);
         assert_eq!(lines[0], EpisodeMetrics::CSV_HEADER);
-        assert_eq!(lines[1], "0,1,100,4,1,1,0,0,0,0.25,0.75,0");
-        // The header names are the serde field names, in order.
+        assert_eq!(lines[1], "42,100,4,1,1,0,0,0,0,0.25,0.75,0");
+        // The header names are the serde field names, in order, then the three rates.
         let json = serde_json::to_value(&rows[0]).unwrap();
-        let keys: Vec<String> = json.as_object().unwrap().keys().cloned().collect();
+        let mut keys: Vec<String> = json.as_object().unwrap().keys().cloned().collect();
+        keys.extend(["success_rate", "safety", "efficiency"].map(String::from));
         let mut header: Vec<String> = EpisodeMetrics::CSV_HEADER
             .split(',')
             .map(String::from)
             .collect();
-        assert_eq!(header.len(), keys.len());
         header.sort();
-        let mut keys = keys;
         keys.sort();
         assert_eq!(header, keys);
+        assert_eq!(lines[1].split(',').count(), header.len());
         let mut buf = Vec::new();
         write_json(&mut buf, &rows).unwrap();
         let back: Vec<EpisodeMetrics> = serde_json::from_slice(&buf).unwrap();
@@ -385,13 +397,7 @@ mod tests {
     #[test]
     fn files_are_written_and_bad_paths_are_errors() {
         let dir = tempfile::tempdir().unwrap();
-        let rows = vec![EpisodeMetrics::from_tally(
-            0,
-            1,
-            100,
-            &tally(&[Outcome::Success], 1),
-            EfficiencyNorm::EpisodeLength,
-        )];
+        let rows = vec![episode(&[Outcome::Success], 1, 100)];
         let json = dir.path().join("m.json");
         save_json(&json, &rows).unwrap();
         let back: Vec<EpisodeMetrics> =
@@ -399,9 +405,7 @@ mod tests {
         assert_eq!(back, rows);
         let csv = dir.path().join("m.csv");
         save_csv(&csv, &rows).unwrap();
-        assert!(std::fs::read_to_string(&csv)
-            .unwrap()
-            .starts_with("episode,"));
+        assert!(std::fs::read_to_string(&csv).unwrap().starts_with("seed,"));
         assert!(!dir.path().join("m.csv.tmp").exists());
         let err = save_csv(&dir.path().join("missing/dir/m.csv"), &rows).unwrap_err();
         assert!(matches!(err, EnvError::Io { .. }));
@@ -410,15 +414,9 @@ mod tests {
     #[test]
     fn aggregator_mean_and_population_std() {
         let mut a = MetricsAggregator::new();
-        for (s, spawned) in [(1u64, 4u64), (3, 4)] {
+        for (s, spawned) in [(1usize, 4usize), (3, 4)] {
             let outcomes: Vec<Outcome> = (0..s).map(|_| Outcome::Success).collect();
-            a.push(&EpisodeMetrics::from_tally(
-                0,
-                0,
-                100,
-                &tally(&outcomes, spawned),
-                EfficiencyNorm::EpisodeLength,
-            ));
+            a.push(&episode(&outcomes, spawned, 100));
         }
         let s = a.summary();
         assert_eq!(s.episodes, 2);
@@ -430,5 +428,13 @@ mod tests {
             MetricsAggregator::new().summary().success_rate,
             MeanStd::default()
         );
+        // Toll violations count as out of road here, as in the reference.
+        let mut a = MetricsAggregator::new();
+        a.push(&episode(
+            &[Outcome::OutOfRoad, Outcome::TollViolation],
+            2,
+            10,
+        ));
+        assert_eq!(a.summary().out_of_road.mean, 2.0);
     }
 }

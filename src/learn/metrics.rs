@@ -1,84 +1,11 @@
 //! Episode metrics (SCENARIOS.md "Metrics") and the `progress.csv` row.
+//!
+//! [`EpisodeMetrics`] is the environment's type ([`crate::env::metrics`]), re-exported here
+//! for the learner's collector, evaluation and summaries.
 
 use serde::Serialize;
 
-use crate::env::api::Outcome;
-
-/// What happened in one episode, counted from the agents' [`Outcome`]s.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct EpisodeMetrics {
-    /// The seed the episode was reset with.
-    pub seed: u64,
-    /// Environment steps the episode lasted (T).
-    pub length: usize,
-    /// Agents that appeared in the episode.
-    pub spawned: usize,
-    pub successes: usize,
-    pub crashes: usize,
-    pub out_of_road: usize,
-    pub toll_violations: usize,
-    /// Agents cut off by the horizon or a lost simulator.
-    pub truncated: usize,
-    /// Sum of all agents' rewards.
-    pub total_reward: f64,
-}
-
-impl EpisodeMetrics {
-    /// Counts one finished agent.
-    pub fn record_outcome(&mut self, outcome: Outcome) {
-        match outcome {
-            Outcome::Success => self.successes += 1,
-            Outcome::Crash => self.crashes += 1,
-            Outcome::OutOfRoad => self.out_of_road += 1,
-            Outcome::TollViolation => self.toll_violations += 1,
-            Outcome::Horizon | Outcome::SimulatorLost => self.truncated += 1,
-        }
-    }
-
-    /// Agents that reached their destination / agents spawned.
-    pub fn success_rate(&self) -> f64 {
-        ratio(self.successes, self.spawned)
-    }
-
-    /// Share of spawned agents that did not crash (the paper's non-collision rate).
-    pub fn safety(&self) -> f64 {
-        if self.spawned == 0 {
-            return 1.0;
-        }
-        1.0 - ratio(self.crashes, self.spawned)
-    }
-
-    /// Failures: crashes, out of road, toll violations (truncations are neither success
-    /// nor failure).
-    pub fn failures(&self) -> usize {
-        self.crashes + self.out_of_road + self.toll_violations
-    }
-
-    /// (N_success - N_failure) / T, T the episode length in steps.
-    pub fn efficiency(&self) -> f64 {
-        if self.length == 0 {
-            return 0.0;
-        }
-        (self.successes as f64 - self.failures() as f64) / self.length as f64
-    }
-
-    /// Mean reward per spawned agent.
-    pub fn reward_per_agent(&self) -> f64 {
-        if self.spawned == 0 {
-            0.0
-        } else {
-            self.total_reward / self.spawned as f64
-        }
-    }
-}
-
-fn ratio(a: usize, b: usize) -> f64 {
-    if b == 0 {
-        0.0
-    } else {
-        a as f64 / b as f64
-    }
-}
+pub use crate::env::metrics::EpisodeMetrics;
 
 /// Means over several episodes.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -164,6 +91,7 @@ impl ProgressRow {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::env::api::Outcome;
 
     #[test]
     fn metrics_follow_the_definitions() {

@@ -30,7 +30,7 @@ use crate::env::api::{
 };
 use crate::env::geometry::OrientedRect;
 use crate::env::lidar::{Lidar, LidarScene, LineDetector};
-use crate::env::metrics::{EfficiencyNorm, EpisodeMetrics, EpisodeTally};
+use crate::env::metrics::EpisodeMetrics;
 use crate::env::neighbourhood::{AgentPose, NeighbourFinder};
 use crate::env::observation::{EdgeSensing, LaneSensing, ObservationBuilder, ObservationInputs};
 use crate::env::outcome::{
@@ -145,9 +145,9 @@ pub struct SumoCore {
     collisions: HashSet<String>,
     episode_step: u64,
     running: bool,
-    episodes: u64,
     seed: u64,
-    tally: EpisodeTally,
+    /// The running episode's counts (seed and length are filled in when it ends).
+    tally: EpisodeMetrics,
     last_metrics: Option<EpisodeMetrics>,
     timings: StepTimings,
     scratch_obs: Vec<f32>,
@@ -290,9 +290,8 @@ impl SumoCore {
             collisions: HashSet::new(),
             episode_step: 0,
             running: false,
-            episodes: 0,
             seed: 0,
-            tally: EpisodeTally::default(),
+            tally: EpisodeMetrics::default(),
             last_metrics: None,
             timings: StepTimings::default(),
         })
@@ -470,7 +469,7 @@ impl SumoCore {
         self.to_stop.clear();
         // Commands for the last episode's agents must not reach this one's (ids are reused).
         self.queued.clear();
-        self.tally = EpisodeTally::default();
+        self.tally = EpisodeMetrics::default();
         self.episode_step = 0;
         let mut points = self
             .spawner
@@ -997,15 +996,11 @@ impl SumoCore {
         if self.tally.spawned == 0 {
             return;
         }
-        self.episodes += 1;
-        self.last_metrics = Some(EpisodeMetrics::from_tally(
-            self.episodes - 1,
-            self.seed,
-            self.episode_step,
-            &self.tally,
-            EfficiencyNorm::FixedSteps(self.rules.horizon),
-        ));
-        self.tally = EpisodeTally::default();
+        self.last_metrics = Some(EpisodeMetrics {
+            seed: self.seed,
+            length: self.episode_step as usize,
+            ..std::mem::take(&mut self.tally)
+        });
     }
 }
 
