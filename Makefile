@@ -1,7 +1,7 @@
 # The two commands a fresh Debian 12 machine needs:
 #   make demo   setup + a short TraCo training run on the toll plaza, an FCD export of its
-#               policy and the trace's summary (pictures: learning curve, trajectories,
-#               time-space diagram)
+#               policy and the trace's summary; prints what was trained, the eval line and
+#               where the pictures are (learning curve, trajectories, time-space diagram)
 #   make test   setup + every test (real SUMO processes included)
 SHELL := /bin/bash
 CARGO ?= cargo
@@ -21,20 +21,13 @@ test: setup
 
 DEMO ?= runs/demo
 DEMO_STEPS ?= 2000
+DEMO_VERBOSE ?= 0
 BIN := ./target/release/traco-sumo
 
+# tools/demo.sh runs train, eval, export-fcd and fcd-summary and prints a short summary;
+# DEMO_VERBOSE=1 also prints each command's full output (kept in $(DEMO)/logs/).
 demo: build
-	rm -rf $(DEMO)
-	$(BIN) train --net sumo_nets/tollgate.net.xml --algo traco --steps $(DEMO_STEPS) --out $(DEMO)
-	$(BIN) eval --run $(DEMO) --episodes 1
-	$(BIN) export-fcd --run $(DEMO) --out $(DEMO)/demo.fcd.xml --episodes 1
-	$(BIN) fcd-summary $(DEMO)/demo.fcd.xml --out $(DEMO)/fcd
-	@echo
-	@echo "learning curve:      $(DEMO)/learning_curve.png"
-	@echo "trajectory plot:     $(DEMO)/fcd/trajectories.png"
-	@echo "time-space diagram:  $(DEMO)/fcd/time_space.png"
-	@echo "FCD trace:           $(DEMO)/demo.fcd.xml (outcomes: $(DEMO)/demo.outcomes.csv)"
-	@echo "replay it live:      $(BIN) replay --run $(DEMO)   (headless: xvfb-run -a ... --record DIR)"
+	BIN=$(BIN) DEMO=$(DEMO) DEMO_STEPS=$(DEMO_STEPS) DEMO_VERBOSE=$(DEMO_VERBOSE) bash tools/demo.sh
 
 fmt:
 	$(CARGO) fmt --all
