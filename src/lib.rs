@@ -1,11 +1,19 @@
-//! traco-sumo: multi-agent reinforcement learning on SUMO.
+//! traco-sumo: multi-agent reinforcement learning on the SUMO traffic simulator.
 //!
-//! Data flows one way: SUMO -> [`traci`] -> [`env`] -> [`learn`] -> checkpoints and logs.
-//! [`scenario`] generates and describes the networks the environment runs on; [`fcd`]
-//! reads and summarises the FCD traces SUMO writes; [`gui`] provides the X display sumo-gui
-//! needs (a virtual one on machines without a screen).
-//! reads and summarises the FCD traces SUMO writes; [`replay`] rolls a trained policy out
-//! live in sumo-gui or as an FCD trace for SUMO's tools.
+//! Data flows one way: SUMO -> [`traci`] -> [`mod@env`] -> [`learn`] -> checkpoints and
+//! logs. [`scenario`] generates and describes the networks the environment runs on (the
+//! four scenarios are also built into the binary: [`scenario::bundled`]); [`fcd`] reads
+//! and summarises the FCD traces SUMO writes; [`replay`] rolls a trained policy out live
+//! in sumo-gui or as an FCD trace for SUMO's tools; [`gui`] provides the X display
+//! sumo-gui needs (a virtual one on machines without a screen); [`mod@bench`] holds the
+//! workloads behind `traco-sumo bench`.
+//!
+//! **The guide** is in the repository's `docs/` folder, one page per subject:
+//! `docs/traci.md` (the TraCI client), `docs/scenarios.md`, `docs/environment.md`,
+//! `docs/learners.md` (algorithms and every config key), `docs/training.md` (run folders,
+//! resume, determinism), `docs/replay-fcd.md`, `docs/architecture.md` (the module map and
+//! where to add a scenario or an algorithm), `docs/benchmarks.md` and `docs/results.md`.
+//! The README is the front page: the two commands and a five-minute tour.
 
 pub mod bench;
 pub mod env;

@@ -98,7 +98,8 @@ pub fn clip_action(a: [f32; 2]) -> [f32; 2] {
 }
 
 /// Decisions for a batch of actor inputs `[N, D]`: samples (with log-probs) in
-/// [`ActMode::Sample`], the mean (with its log-prob) in [`ActMode::Deterministic`].
+/// [`ActMode::Sample`](super::ActMode::Sample), the mean (with its log-prob) in
+/// [`ActMode::Deterministic`](super::ActMode::Deterministic).
 pub fn decide(
     actor: &GaussianPolicy,
     inputs: &Tensor,

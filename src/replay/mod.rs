@@ -4,7 +4,7 @@
 //!
 //! Both drive the run's environment with the checkpoint's deterministic policy (the policy
 //! mean, as `eval` does) through [`RolloutCollector::run_episodes_observed`]; what they add
-//! happens in an [`EpisodeObserver`](crate::learn::collector::EpisodeObserver): per-step
+//! happens in an [`crate::learn::collector::EpisodeObserver`]: per-step
 //! commands queued on the env travel in the step's own TraCI message (no second round trip),
 //! per-episode SUMO options go in before each reset.
 

@@ -74,7 +74,7 @@ pub fn build(dir: &Path, files: &PlainFiles, output: &str) -> Result<(), Scenari
     std::fs::write(&path, strip_timestamp(&text)).map_err(|e| ScenarioError::io(&path, e))
 }
 
-/// Removes the "generated on <date> <time>" stamp from the header comment and keeps the
+/// Removes the "generated on `<date> <time>`" stamp from the header comment and keeps the
 /// rest, including the netconvert version.
 pub fn strip_timestamp(text: &str) -> String {
     const MARK: &str = "<!-- generated on ";
