@@ -3,6 +3,8 @@
 
 mod bench;
 mod bench_train;
+#[cfg(test)]
+mod doc_commands;
 mod eval;
 mod export_fcd;
 mod fcd_summary;
