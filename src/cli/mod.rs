@@ -3,10 +3,13 @@
 
 mod bench;
 mod bench_train;
+#[cfg(test)]
+mod doc_commands;
 mod env;
 mod eval;
 mod export_fcd;
 mod fcd_summary;
+mod net_arg;
 mod nets;
 mod replay;
 mod train;

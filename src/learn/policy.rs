@@ -107,8 +107,9 @@ pub struct ActionDist {
 }
 
 /// Decisions for a batch of actor inputs `[N, D]`: samples (with log-probs) in
-/// [`ActMode::Sample`], the mean (with its log-prob) in [`ActMode::Deterministic`]; the
-/// context is left empty for the algorithm to fill.
+/// [`ActMode::Sample`](super::ActMode::Sample), the mean (with its log-prob) in
+/// [`ActMode::Deterministic`](super::ActMode::Deterministic); the context is left empty for
+/// the algorithm to fill.
 pub fn decide(
     actor: &GaussianPolicy,
     inputs: &Tensor,

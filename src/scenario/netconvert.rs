@@ -174,7 +174,7 @@ fn min_turn_radius(shape: &[super::geometry::Point]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Removes the "generated on <date> <time>" stamp from the header comment and keeps the
+/// Removes the "generated on `<date> <time>`" stamp from the header comment and keeps the
 /// rest, including the netconvert version.
 pub fn strip_timestamp(text: &str) -> String {
     const MARK: &str = "<!-- generated on ";
