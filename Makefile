@@ -2,11 +2,12 @@
 #   make demo   setup + a short TraCo training run on the toll plaza, an FCD export of its
 #               policy and the trace's summary (pictures: learning curve, trajectories,
 #               time-space diagram)
-#   make test   setup + every test (real SUMO processes included)
+#   make test   setup + every test (real SUMO processes included); make test-slurm: the
+#               SLURM submission on a single-node cluster started for it
 SHELL := /bin/bash
 CARGO ?= cargo
 
-.PHONY: setup build test demo fmt clippy bench
+.PHONY: setup build test test-slurm demo fmt clippy bench
 
 setup:
 	bash tools/setup.sh
@@ -18,6 +19,12 @@ build: setup
 test: setup
 	$(CARGO) test
 	$(CARGO) check --benches --quiet
+
+# `experiment submit --slurm` for real: a single-node SLURM cluster on this machine runs a
+# 2-cell grid (tools/slurm_test.sh installs slurm-wlm and munge, and stops what it starts).
+test-slurm: setup
+	$(CARGO) build --quiet
+	bash tools/slurm_test.sh
 
 DEMO ?= runs/demo
 DEMO_STEPS ?= 2000

@@ -4,6 +4,7 @@
 mod bench;
 mod bench_train;
 mod eval;
+mod experiment;
 mod export_fcd;
 mod fcd_summary;
 mod nets;
@@ -36,6 +37,8 @@ pub enum Command {
     Replay(replay::ReplayArgs),
     /// Export a run's policy as an FCD trace written by SUMO, with a per-vehicle outcome file.
     ExportFcd(export_fcd::ExportFcdArgs),
+    /// Run a grid of scenarios x algorithms x seeds (here or on SLURM) and report it.
+    Experiment(experiment::ExperimentArgs),
 }
 
 /// Runs the parsed command.
@@ -48,5 +51,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(args) => eval::run(args),
         Command::Replay(args) => replay::run(args),
         Command::ExportFcd(args) => export_fcd::run(args),
+        Command::Experiment(args) => experiment::run(args),
     }
 }

@@ -1,0 +1,172 @@
+//! Grid files and the best-checkpoint rule, without SUMO: the shipped grids plan to the
+//! cells the paper asks for, and the rule picks, from the committed training logs of
+//! docs/results.md, the checkpoints that page reports.
+
+use std::path::Path;
+
+use traco_sumo::experiment::grid::Grid;
+use traco_sumo::experiment::plan::CellKind;
+use traco_sumo::experiment::training_log::TrainingLog;
+
+fn plan_of(file: &str) -> traco_sumo::experiment::plan::Plan {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let grid = Grid::from_file(&path).unwrap();
+    grid.plan(file, Path::new("experiments/x")).unwrap()
+}
+
+#[test]
+fn the_paper_grid_is_four_scenarios_by_five_algorithms_by_eight_seeds() {
+    let plan = plan_of("configs/experiments/paper.toml");
+    let trained: Vec<_> = plan.cells.iter().filter(|c| !c.is_baseline()).collect();
+    assert_eq!(trained.len(), 4 * 5 * 8);
+    let mut scenarios: Vec<&str> = trained.iter().map(|c| c.scenario.as_str()).collect();
+    scenarios.sort();
+    scenarios.dedup();
+    assert_eq!(
+        scenarios,
+        ["bottleneck", "intersection", "parking", "tollgate"]
+    );
+    for algo in ["ippo", "mfpo", "copo", "traco", "traco-nocaf"] {
+        assert_eq!(
+            trained.iter().filter(|c| c.variant == algo).count(),
+            4 * 8,
+            "{algo}"
+        );
+    }
+    assert!(trained.iter().all(|c| c.steps == 1_000_000));
+    // The random baseline: one evaluation-only cell per scenario and seed.
+    assert_eq!(plan.cells.iter().filter(|c| c.is_baseline()).count(), 4 * 8);
+    // Every cell's id is unique and names its run folder.
+    let mut ids: Vec<&str> = plan.cells.iter().map(|c| c.id.as_str()).collect();
+    ids.sort();
+    ids.dedup();
+    assert_eq!(ids.len(), plan.cells.len());
+    let c = plan.cell("tollgate-copo-s3").unwrap();
+    assert_eq!(
+        c.train_command().unwrap().join(" "),
+        "train --net sumo_nets/tollgate.net.xml --algo copo --steps 1000000 --seed 3 \
+         --out experiments/x/runs/tollgate-copo-s3"
+    );
+    assert_eq!(
+        c.generalisation.as_ref().unwrap().agents,
+        [20, 30, 40, 50, 60]
+    );
+}
+
+#[test]
+fn the_interval_grid_varies_the_order_interval_through_cell_configs() {
+    let plan = plan_of("configs/experiments/interval.toml");
+    assert_eq!(plan.cells.len(), 4 * 5 * 8);
+    assert_eq!(
+        plan.configs.len(),
+        4 * 4,
+        "one config per scenario and k > 1"
+    );
+    for k in [2, 4, 6, 8] {
+        let c = plan.cell(&format!("parking-traco-k{k}-s0")).unwrap();
+        let CellKind::Train {
+            algorithm,
+            config: Some(cfg),
+            ..
+        } = &c.kind
+        else {
+            panic!("{c:?}")
+        };
+        assert_eq!(algorithm, "traco");
+        let text = &plan.configs.iter().find(|(p, _)| p == cfg).unwrap().1;
+        // The scenario's own config with the override merged in.
+        assert!(text.contains(&format!("order_interval = {k}")), "{text}");
+        assert!(
+            text.contains("agents = 10"),
+            "parking's built-in config: {text}"
+        );
+        assert_eq!(c.label, format!("TraCo/{k}"));
+    }
+    // k = 1 is plain TraCo on the built-in config.
+    let c = plan.cell("parking-traco-s0").unwrap();
+    assert!(!c.train_command().unwrap().contains(&"--config".to_string()));
+}
+
+#[test]
+fn the_small_grid_is_small() {
+    let plan = plan_of("configs/experiments/small.toml");
+    let trained = plan.cells.iter().filter(|c| !c.is_baseline()).count();
+    assert_eq!(trained, 2 * 3 * 2);
+    let steps: u64 = plan
+        .cells
+        .iter()
+        .filter(|c| !c.is_baseline())
+        .map(|c| c.steps)
+        .sum();
+    assert!(steps <= 200_000, "{steps} env steps in all");
+    // Generalisation only where asked.
+    let gen: Vec<&str> = plan
+        .cells
+        .iter()
+        .filter(|c| c.generalisation.is_some())
+        .map(|c| c.id.as_str())
+        .collect();
+    assert_eq!(
+        gen,
+        [
+            "intersection-ippo-s0",
+            "intersection-traco-s0",
+            "intersection-ippo-s1",
+            "intersection-traco-s1"
+        ]
+    );
+}
+
+#[test]
+fn nets_by_name_and_by_path_pass_through_unchanged() {
+    let text = r#"
+name = "names"
+steps = 10
+seeds = [0]
+algorithms = ["ippo"]
+[[scenario]]
+net = "tollgate"
+[[scenario]]
+name = "mine"
+net = "/data/nets/city.net.xml"
+agents = 12
+"#;
+    let plan = Grid::from_toml_str(text, "g.toml")
+        .unwrap()
+        .plan("g.toml", Path::new("e"))
+        .unwrap();
+    let cmds: Vec<String> = plan
+        .cells
+        .iter()
+        .map(|c| c.train_command().unwrap().join(" "))
+        .collect();
+    assert_eq!(
+        cmds,
+        [
+            "train --net tollgate --algo ippo --steps 10 --seed 0 --out e/runs/tollgate-ippo-s0",
+            "train --net /data/nets/city.net.xml --algo ippo --steps 10 --seed 0 --agents 12 \
+             --out e/runs/mine-ippo-s0"
+        ]
+    );
+}
+
+/// The rule of docs/results.md, applied to the training logs committed with it, picks the
+/// checkpoints that page reports: IPPO iter-001900, TraCo iter-001250, TraCo-nocaf
+/// iter-001200 (checkpoints every 50 iterations).
+#[test]
+fn the_best_checkpoint_rule_reproduces_docs_results() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/results/fc438ce");
+    for (run, iteration) in [
+        ("intersection-ippo-s0", 1900),
+        ("intersection-traco-s0", 1250),
+        ("intersection-traco-nocaf-s0", 1200),
+    ] {
+        let log = TrainingLog::read(&root.join(run).join("progress.csv")).unwrap();
+        assert_eq!(
+            log.best_checkpoint_iteration(50),
+            Some(iteration),
+            "{run}: window {:?}",
+            log.best_window()
+        );
+    }
+}
