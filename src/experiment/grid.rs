@@ -724,7 +724,7 @@ overrides = { learn = { traco = { order_interval = 2 } } }
         merge_toml(&mut base, &over);
         assert_eq!(
             toml::to_string(&base).unwrap(),
-            "[a]\nx = 1\ny = [2]\nw = 3\n\n[b]\nz = 1\n"
+            "[a]\nw = 3\nx = 1\ny = [2]\n\n[b]\nz = 1\n"
         );
     }
 }
