@@ -30,9 +30,16 @@ overrides = { learn = { traco = { order_interval = 2 } } }
 /// Six iterations of 10 env steps, one episode ending in each, with these successes; a
 /// `kl_coef` column the report does not know sits among the known ones.
 fn progress(successes: [f64; 6]) -> String {
-    let mut s = String::from("iteration,env_steps,kl_coef,episodes,success_rate,safety,efficiency,steps_per_second\n");
+    let mut s = String::from(
+        "iteration,env_steps,kl_coef,episodes,success_rate,safety,efficiency,steps_per_second\n",
+    );
     for (i, v) in successes.iter().enumerate() {
-        s.push_str(&format!("{},{},0.2,{},{v},0.5,0.0,100\n", i + 1, 10 * (i + 1), i + 1));
+        s.push_str(&format!(
+            "{},{},0.2,{},{v},0.5,0.0,100\n",
+            i + 1,
+            10 * (i + 1),
+            i + 1
+        ));
     }
     s
 }
@@ -83,7 +90,12 @@ fn the_report_aggregates_seeds_picks_best_checkpoints_and_renders_the_paper_tabl
         config.learn.traco.order_interval = if variant == "traco-k2" { 2 } else { 1 };
         std::fs::write(run.join("config.toml"), config.to_toml_string()).unwrap();
         std::fs::write(run.join("progress.csv"), &log).unwrap();
-        for c in ["last.ckpt", "iter-000002.ckpt", "iter-000004.ckpt", "iter-000006.ckpt"] {
+        for c in [
+            "last.ckpt",
+            "iter-000002.ckpt",
+            "iter-000004.ckpt",
+            "iter-000006.ckpt",
+        ] {
             std::fs::write(run.join("checkpoints").join(c), b"").unwrap();
         }
         // One cell lacks its last evaluation.
@@ -104,7 +116,12 @@ fn the_report_aggregates_seeds_picks_best_checkpoints_and_renders_the_paper_tabl
     let (r1, r2) = (tmp.path().join("r1"), tmp.path().join("r2"));
     let md_path = write_report(&plan, &r1, FigureCheckpoint::Last).unwrap();
     write_report(&plan, &r2, FigureCheckpoint::Last).unwrap();
-    for f in ["report.md", "learning-intersection.png", "radar.png", "ablation.png"] {
+    for f in [
+        "report.md",
+        "learning-intersection.png",
+        "radar.png",
+        "ablation.png",
+    ] {
         let a = std::fs::read(r1.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert_eq!(a, std::fs::read(r2.join(f)).unwrap(), "{f} differs");
         if f.ends_with(".png") {
@@ -131,8 +148,11 @@ fn the_report_aggregates_seeds_picks_best_checkpoints_and_renders_the_paper_tabl
 
     // The figures can show the best checkpoints instead.
     let r3 = tmp.path().join("r3");
-    let md = std::fs::read_to_string(write_report(&plan, &r3, FigureCheckpoint::Best).unwrap())
-        .unwrap();
-    assert!(md.contains("| TraCo/2 | intersection | 2 | 0.700 ± 0.141 |"), "{md}");
+    let md =
+        std::fs::read_to_string(write_report(&plan, &r3, FigureCheckpoint::Best).unwrap()).unwrap();
+    assert!(
+        md.contains("| TraCo/2 | intersection | 2 | 0.700 ± 0.141 |"),
+        "{md}"
+    );
     assert!(Path::new(&r3.join("radar.png")).is_file());
 }

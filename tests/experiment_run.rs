@@ -232,7 +232,7 @@ algorithms = ["ippo"]
         ]
     );
     for (name, (bytes, _)) in &f1 {
-        assert_eq!(&f2[name].0, bytes, "{name} differs between two reports");
+        assert_eq!(&f2[name].0, bytes, "{name:?} differs between two reports");
     }
     let md = String::from_utf8(f1[Path::new("report.md")].0.clone()).unwrap();
     // IPPO's last-checkpoint success: the mean over the two seeds' eval files.

@@ -184,7 +184,7 @@ pub fn radar(path: &Path, title: &str, panels: &[RadarPanel]) -> Result<(), Expe
     let n = panels.len().max(1);
     let cols = n.min(2);
     let rows = n.div_ceil(cols);
-    let size = (560 * cols as u32, 560 * rows as u32 + 40);
+    let size = (620 * cols as u32, 600 * rows as u32 + 50);
     draw_atomically(path, |tmp, text| {
         let root = BitMapBackend::new(tmp, size).into_drawing_area();
         root.fill(&WHITE).map_err(e)?;
@@ -286,13 +286,19 @@ pub fn grouped_bars(
     groups: &[(String, Vec<(String, usize, f64, f64)>)],
 ) -> Result<(), ExperimentError> {
     let g = groups.len().max(1) as f64;
-    let (y0, y1) = range(
-        groups
-            .iter()
-            .flat_map(|(_, bars)| bars.iter().flat_map(|b| [b.2 - b.3, b.2 + b.3])),
-        true,
-    );
-    let y1 = y1 + (y1 - y0) * 0.08;
+    let (lo, hi) = groups
+        .iter()
+        .flat_map(|(_, bars)| bars.iter().flat_map(|b| [b.2 - b.3, b.2 + b.3]))
+        .fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    // Bars start at zero; all-zero bars still get a [0, 1] axis.
+    let (y0, y1) = if hi - lo < 1e-12 {
+        (0.0, 1.0)
+    } else {
+        (
+            lo - (hi - lo) * 0.05 * f64::from(u8::from(lo < 0.0)),
+            hi + (hi - lo) * 0.15,
+        )
+    };
     draw_atomically(path, |tmp, text| {
         let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(e)?;

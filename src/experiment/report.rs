@@ -558,7 +558,7 @@ pub fn render(
     if !panels.is_empty() {
         figures::radar(
             &out.join("radar.png"),
-            &format!("success, safety, efficiency ({which} checkpoints, mean over seeds)"),
+            &format!("success, safety, efficiency ({which} checkpoints)"),
             &panels,
         )?;
         let _ = writeln!(
