@@ -17,7 +17,6 @@ use traco_sumo::experiment::plan::{ExperimentDir, Plan};
 use traco_sumo::experiment::report::{self, FigureCheckpoint};
 use traco_sumo::experiment::slurm::{self, SlurmOptions};
 use traco_sumo::experiment::status::{CellStatus, Snapshot};
-use traco_sumo::experiment::ExperimentError;
 
 /// Run, follow and report a grid of training runs.
 #[derive(Debug, Args)]
@@ -431,11 +430,9 @@ fn cell(args: CellArgs) -> anyhow::Result<()> {
         (None, None) => unreachable!("clap requires --id or --index"),
     };
     let bin = this_binary()?;
-    match CellRunner::run(&args.dir, cell, &bin) {
-        Ok(CellOutcome::AlreadyDone) => println!("cell {}: already done", cell.id),
-        Ok(CellOutcome::Finished) => println!("cell {}: done", cell.id),
-        Err(e @ ExperimentError::CellBusy { .. }) => return Err(e.into()),
-        Err(e) => return Err(e.into()),
+    match CellRunner::run(&args.dir, cell, &bin)? {
+        CellOutcome::AlreadyDone => println!("cell {}: already done", cell.id),
+        CellOutcome::Finished => println!("cell {}: done", cell.id),
     }
     Ok(())
 }

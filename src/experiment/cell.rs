@@ -4,7 +4,7 @@
 //! every step already done, and resumes an interrupted training.
 //!
 //! Why killing it at any point loses nothing and does nothing twice:
-//! - one process at a time per cell: an exclusive `flock` on `EXP/state/<cell>.lock`,
+//! - one process at a time per cell: an exclusive lock (`fcntl`) on `EXP/state/<cell>.lock`,
 //!   released by the kernel when the holder dies (a local runner and a SLURM task can
 //!   never both run a cell);
 //! - the commands it starts die with it (`PR_SET_PDEATHSIG`), so no orphan keeps training
@@ -77,9 +77,24 @@ impl CellState {
     }
 }
 
-/// An exclusive `flock` on a cell's lock file, held until drop (or the process's death).
+/// An exclusive POSIX record lock (`fcntl(F_SETLK)`) on a cell's lock file, held until
+/// drop or the process's death. POSIX locks rather than `flock`: they work on the network
+/// file systems clusters share, and [`CellLock::is_held`] can test one (`F_GETLK`) without
+/// taking it, so a progress view never makes a starting cell see its lock as busy. (A
+/// process must not test a lock it holds itself: closing the tested descriptor would
+/// release its own lock; only runners and status views test.)
 pub struct CellLock {
     _file: File,
+}
+
+fn whole_file_lock(kind: libc::c_short) -> libc::flock {
+    // SAFETY: a plain C struct; all-zero is a valid value, the fields are set below.
+    let mut fl: libc::flock = unsafe { std::mem::zeroed() };
+    fl.l_type = kind;
+    fl.l_whence = libc::SEEK_SET as libc::c_short;
+    fl.l_start = 0;
+    fl.l_len = 0;
+    fl
 }
 
 impl CellLock {
@@ -94,34 +109,42 @@ impl CellLock {
         let file = std::fs::OpenOptions::new()
             .create(true)
             .truncate(false)
+            .read(true)
             .write(true)
             .open(path)
             .map_err(|source| ExperimentError::Write {
                 path: path.to_path_buf(),
                 source,
             })?;
-        // SAFETY: flock on a file descriptor we own.
-        let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+        let fl = whole_file_lock(libc::F_WRLCK as libc::c_short);
+        // SAFETY: fcntl on a descriptor we own with a valid flock struct.
+        let rc = unsafe { libc::fcntl(file.as_raw_fd(), libc::F_SETLK, &fl) };
         if rc == 0 {
             return Ok(Some(Self { _file: file }));
         }
         let err = std::io::Error::last_os_error();
-        if err.raw_os_error() == Some(libc::EWOULDBLOCK) {
-            Ok(None)
-        } else {
-            Err(ExperimentError::Write {
+        match err.raw_os_error() {
+            Some(libc::EACCES) | Some(libc::EAGAIN) => Ok(None),
+            _ => Err(ExperimentError::Write {
                 path: path.to_path_buf(),
                 source: err,
-            })
+            }),
         }
     }
 
-    /// Whether some process holds the lock now (for the progress view).
+    /// Whether another process holds the lock now (tested, not taken).
     pub fn is_held(path: &Path) -> bool {
-        if !path.exists() {
+        let Ok(file) = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(path)
+        else {
             return false;
-        }
-        matches!(Self::try_acquire(path), Ok(None))
+        };
+        let mut fl = whole_file_lock(libc::F_WRLCK as libc::c_short);
+        // SAFETY: fcntl on a descriptor we own with a valid flock struct.
+        let rc = unsafe { libc::fcntl(file.as_raw_fd(), libc::F_GETLK, &mut fl) };
+        rc == 0 && fl.l_type != libc::F_UNLCK as libc::c_short
     }
 }
 

@@ -277,13 +277,15 @@ pub fn radar(path: &Path, title: &str, panels: &[RadarPanel]) -> Result<(), Expe
     })
 }
 
-/// Grouped bars with error bars (paper Fig. 7): per group (scenario), one bar per policy
-/// (label, colour index, mean, std).
+/// One bar: label, colour index, mean, std.
+pub type Bar = (String, usize, f64, f64);
+
+/// Grouped bars with error bars (paper Fig. 7): per group (scenario), one bar per policy.
 pub fn grouped_bars(
     path: &Path,
     title: &str,
     y_label: &str,
-    groups: &[(String, Vec<(String, usize, f64, f64)>)],
+    groups: &[(String, Vec<Bar>)],
 ) -> Result<(), ExperimentError> {
     let g = groups.len().max(1) as f64;
     let (lo, hi) = groups

@@ -51,8 +51,10 @@ pub fn reference(kind: ScenarioKind, algorithm: &str) -> Option<Reference> {
 /// efficiency, safety.
 pub fn interval_reference(kind: ScenarioKind, k: usize) -> Option<Reference> {
     use ScenarioKind::*;
-    // Rows k = 1, 2, 4, 6, 8; per scenario (success, std, efficiency, safety).
-    const TABLE: [(usize, [(f64, f64, f64, f64); 4]); 5] = [
+    /// (success, std, efficiency, safety)
+    type Entry = (f64, f64, f64, f64);
+    // Rows k = 1, 2, 4, 6, 8; columns bottleneck, tollgate, parking lot, intersection.
+    const TABLE: [(usize, [Entry; 4]); 5] = [
         (
             1,
             [
