@@ -447,3 +447,42 @@ fn cells_held_by_another_process_are_left_alone_and_untrained_folders_start_afre
     let (stdout, _) = ok(&["experiment", "cell", e, "--index", "0"]);
     assert!(stdout.contains("already done"), "{stdout}");
 }
+
+#[test]
+fn a_failing_cell_is_reported_with_its_log_and_the_others_still_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let grid = tmp.path().join("grid.toml");
+    // Two scenarios: a net that does not exist, and the real intersection.
+    let text = tiny_grid("fails", 40, "[0]", r#"["ippo"]"#, "").replace(
+        "[[scenario]]",
+        "[[scenario]]\nname = \"missing\"\nnet = \"/nonexistent/missing.net.xml\"\n\n[[scenario]]",
+    );
+    std::fs::write(&grid, text).unwrap();
+    let exp = tmp.path().join("exp");
+    let (g, e) = (grid.to_str().unwrap(), exp.to_str().unwrap());
+    let out = run(&["experiment", "run", g, "--out", e]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("cell missing-ippo-s0: FAILED"), "{stderr}");
+    assert!(
+        stderr.contains("1 cell(s) failed") && stderr.contains("logs"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("cell intersection-ippo-s0: done"),
+        "{stderr}"
+    );
+    let log = std::fs::read_to_string(exp.join("logs/missing-ippo-s0.log")).unwrap();
+    assert!(log.contains("/nonexistent/missing.net.xml"), "{log}");
+    let (status, _) = ok(&["experiment", "status", e]);
+    assert!(
+        status.contains("1 done, 0 running, 0 left of 2 (1 failed)"),
+        "{status}"
+    );
+    assert!(status.contains("failed   missing-ippo-s0"), "{status}");
+    // The report says what is missing instead of inventing it.
+    ok(&["experiment", "report", e]);
+    let md = std::fs::read_to_string(exp.join("report/report.md")).unwrap();
+    assert!(md.contains("- `missing-ippo-s0`: no config.toml"), "{md}");
+    assert!(md.contains("| ippo | 0/1 | last | n/a |"), "{md}");
+}
