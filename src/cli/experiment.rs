@@ -211,11 +211,9 @@ impl View {
             let multi = MultiProgress::new();
             let main = multi.add(ProgressBar::new(total as u64));
             main.set_style(
-                ProgressStyle::with_template(
-                    "{elapsed_precise} [{bar:40}] {pos}/{len} cells {msg}",
-                )
-                .expect("valid template")
-                .progress_chars("=> "),
+                ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {msg}")
+                    .expect("valid template")
+                    .progress_chars("=> "),
             );
             let slots = (0..jobs)
                 .map(|_| {
