@@ -45,6 +45,7 @@ horizon = 30
 
 [overrides.learn.ppo]
 train_batch = 48
+batch_unit = "agent-steps"
 minibatch = 24
 epochs = 1
 
@@ -117,7 +118,7 @@ fn progress_lines(run: &Path) -> Vec<(u64, String)> {
 fn a_grid_runs_its_cells_skips_them_when_done_and_reports_the_same_bytes_twice() {
     let tmp = tempfile::tempdir().unwrap();
     let grid = tmp.path().join("grid.toml");
-    let extra = r#"baselines = ["random"]
+    let extra = r#"baselines = ["random", "cruise:4"]
 
 [generalisation]
 agents = [2, 4]
@@ -133,9 +134,9 @@ algorithms = ["ippo"]
     let (g, e) = (grid.to_str().unwrap(), exp.to_str().unwrap());
 
     let (stdout, stderr) = ok(&["experiment", "run", g, "--out", e, "--jobs", "2"]);
-    assert!(stdout.contains("6 of 6 cells done"), "{stdout}\n{stderr}");
+    assert!(stdout.contains("8 of 8 cells done"), "{stdout}\n{stderr}");
     assert!(
-        stderr.contains("cells: 6 done, 0 running, 0 left"),
+        stderr.contains("cells: 8 done, 0 running, 0 left"),
         "{stderr}"
     );
 
@@ -145,12 +146,22 @@ algorithms = ["ippo"]
         let log =
             std::fs::read_to_string(exp.join("logs").join(format!("{}.log", cell.id))).unwrap();
         if cell.is_baseline() {
-            // A run folder holding only the config, evaluated with the random policy.
+            // A run folder holding only the config, evaluated with the baseline.
             assert!(run.join("config.toml").is_file());
             assert!(!run.join("progress.csv").exists());
-            let j = json(&run.join("eval-random-s1000000.json"));
-            assert_eq!(j["results"][0]["policy"], "random");
-            assert!(log.contains("$ traco-sumo eval --run"), "{log}");
+            let name = if cell.variant == "random" {
+                "random"
+            } else {
+                "cruise:4"
+            };
+            let j = json(&run.join(format!("eval-{}-s1000000.json", cell.variant)));
+            assert_eq!(j["checkpoint"], serde_json::Value::Null);
+            assert_eq!(j["episodes"], 1);
+            let eval = format!(
+                "$ traco-sumo eval --run {} --episodes 1 --seed 1000000 --baseline {name}",
+                run.display()
+            );
+            assert!(log.contains(&eval), "no `{eval}` in\n{log}");
             continue;
         }
         // An ordinary run folder, made by the command the log shows.
@@ -197,8 +208,8 @@ algorithms = ["ippo"]
     let before = files_under(&exp.join("runs"));
     let logs_before = files_under(&exp.join("logs"));
     let (stdout, stderr) = ok(&["experiment", "run", g, "--out", e, "--jobs", "2"]);
-    assert!(stderr.contains("6 already done"), "{stderr}");
-    assert!(stdout.contains("6 of 6 cells done"), "{stdout}");
+    assert!(stderr.contains("8 already done"), "{stderr}");
+    assert!(stdout.contains("8 of 8 cells done"), "{stdout}");
     assert_eq!(
         files_under(&exp.join("runs")),
         before,
@@ -212,7 +223,7 @@ algorithms = ["ippo"]
 
     let (status, _) = ok(&["experiment", "status", e]);
     assert!(
-        status.contains("cells: 6 done, 0 running, 0 left of 6"),
+        status.contains("cells: 8 done, 0 running, 0 left of 8"),
         "{status}"
     );
 
@@ -251,6 +262,10 @@ algorithms = ["ippo"]
     let row = format!("| ippo | 2/2 | last | {mean:.3} ± {std:.3} |");
     assert!(md.contains(&row), "no `{row}` in\n{md}");
     assert!(md.contains("| random | 2/2 | - |"), "{md}");
+    assert!(
+        md.contains("| cruise:4 | 2/2 | - |") && md.contains("0.12-0.17 (cruise 3-8 m/s"),
+        "{md}"
+    );
     assert!(
         md.contains("0.719, MetaDrive training max [1]"),
         "IPPO's reference:\n{md}"

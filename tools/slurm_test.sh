@@ -130,6 +130,7 @@ horizon = 30
 
 [overrides.learn.ppo]
 train_batch = 48
+batch_unit = "agent-steps"
 minibatch = 24
 epochs = 1
 
