@@ -232,11 +232,11 @@ mod tests {
                 clip,
             );
             // Two Adam steps with gradients 1 (actor) and 1000 (critic), then 3 and 1000.
-            for k in [1.0f32, 3.0] {
+            for k in [1.0f64, 3.0] {
                 adam.zero_grad();
                 (&a * k + &c * 1000.0).sum(Kind::Float).backward();
                 let norm = adam.step().unwrap();
-                assert!((norm - ((k * k) as f64 + 1e6).sqrt()).abs() < 1e-3);
+                assert!((norm - (k * k + 1e6).sqrt()).abs() < 1e-3);
             }
             (a.double_value(&[0]), c.double_value(&[0]))
         };

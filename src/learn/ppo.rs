@@ -170,7 +170,7 @@ pub fn normalise(advantages: &Tensor) -> Tensor {
 #[derive(Debug)]
 pub struct MinibatchLoss {
     /// The loss to minimise before the KL penalty (surrogate + value_coef * critic losses
-    /// - entropy bonus + the algorithm's extra terms); [`run_epochs`] adds
+    /// minus the entropy bonus, plus the algorithm's extra terms); [`run_epochs`] adds
     /// `kl_coeff * kl`.
     pub total: Tensor,
     /// E[KL(pi_old || pi_new)], differentiable.
