@@ -147,8 +147,8 @@ out=$("$BIN" experiment submit grid.toml --slurm --partition tiny --cpus-per-tas
 echo "$out"
 job=$(echo "$out" | sed -n 's/^submitted job \([0-9]*\).*/\1/p')
 [ -n "$job" ] || fail "no job id in: $out"
-grep -q -- '--array=0-1' exp/slurm/cells-1.sbatch || fail "the script is not a 2-task array"
-grep -q -- 'experiment cell .*--index "\$SLURM_ARRAY_TASK_ID"' exp/slurm/cells-1.sbatch \
+grep -q -- '--array=0-1$' exp/slurm/cells-1.sbatch || fail "the script is not a 2-task array"
+grep -q -- 'experiment cell exp --id "${cells\[$SLURM_ARRAY_TASK_ID\]}"' exp/slurm/cells-1.sbatch \
     || fail "the tasks do not run the per-cell entry point"
 
 start=$(date +%s)

@@ -691,7 +691,7 @@ overrides = { learn = { traco = { order_interval = 2 } } }
         let cases = [
             ("algorithms = [\"dqn\"]", "dqn"),
             ("seeds = []", "seeds"),
-            ("[overrides.learn.ppo]\nminibatch = 99999", "minibatch"),
+            ("[overrides.learn.ppo]\nclip = 2.0", "ppo.clip"),
             ("[overrides.learn]\nalgorithmm = 1", "algorithmm"),
             ("[eval]\nepisodes = 0", "eval.episodes"),
             ("[generalisation]\nagents = []", "generalisation.agents"),

@@ -1,6 +1,8 @@
-//! SLURM: an sbatch array script with one task per unfinished cell, each task running the
-//! cell through the same entry point as the local runner
-//! (`traco-sumo experiment cell EXP --index $SLURM_ARRAY_TASK_ID`), and its submission.
+//! SLURM: an sbatch array script with one task per unfinished cell, each task running its
+//! cell through the same entry point as the local runner (`traco-sumo experiment cell EXP
+//! --id CELL`), and its submission. The script names its cells itself (task i runs the
+//! i-th of its list), so a grid changed and replanned while a job waits in the queue
+//! cannot shift its tasks onto other cells.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -25,30 +27,6 @@ pub struct SlurmOptions {
     pub extra: Vec<String>,
 }
 
-/// `0-3,5,7-9` for the indices 0 1 2 3 5 7 8 9 (sorted, deduplicated).
-pub fn array_spec(indices: &[usize]) -> String {
-    let mut v = indices.to_vec();
-    v.sort_unstable();
-    v.dedup();
-    let mut parts = Vec::new();
-    let mut i = 0;
-    while i < v.len() {
-        let start = v[i];
-        let mut end = start;
-        while i + 1 < v.len() && v[i + 1] == end + 1 {
-            i += 1;
-            end = v[i];
-        }
-        parts.push(if start == end {
-            start.to_string()
-        } else {
-            format!("{start}-{end}")
-        });
-        i += 1;
-    }
-    parts.join(",")
-}
-
 fn quote(s: &str) -> String {
     if !s.is_empty()
         && s.chars()
@@ -71,16 +49,22 @@ pub fn script(
     options: &SlurmOptions,
 ) -> String {
     let dir = ExperimentDir::new(&plan.dir);
-    let mut array = array_spec(indices);
+    let ids: Vec<&str> = indices
+        .iter()
+        .filter_map(|&i| plan.cells.get(i))
+        .map(|c| c.id.as_str())
+        .collect();
+    let mut array = format!("0-{}", ids.len().saturating_sub(1));
     if let Some(k) = options.max_parallel {
         array.push_str(&format!("%{k}"));
     }
     let mut s = format!(
         "#!/bin/bash\n\
          # Written by `traco-sumo experiment submit`: one array task per unfinished cell of\n\
-         # experiment {name}; task i runs cell i of {plan} (the order of `experiment run`)\n\
-         # through the same entry point as the local runner. Finished cells are skipped, an\n\
-         # interrupted one resumes; resubmitting is safe.\n",
+         # experiment {name} (cells planned in {plan}); task i runs the i-th cell of the list\n\
+         # below through the same entry point as the local runner. A finished cell is\n\
+         # skipped, an interrupted one resumes, a cell another process runs is left to it:\n\
+         # resubmitting is safe.\n",
         name = plan.name,
         plan = dir.plan_path().display()
     );
@@ -115,8 +99,12 @@ pub fn script(
         let x = x.trim_start_matches('-');
         s.push_str(&format!("#SBATCH --{x}\n"));
     }
+    s.push_str("set -euo pipefail\ncells=(\n");
+    for id in &ids {
+        s.push_str(&format!("  {}\n", quote(id)));
+    }
     s.push_str(&format!(
-        "set -euo pipefail\nexec {} experiment cell {} --index \"$SLURM_ARRAY_TASK_ID\"\n",
+        ")\nexec {} experiment cell {} --id \"${{cells[$SLURM_ARRAY_TASK_ID]}}\"\n",
         quote(&bin.display().to_string()),
         quote(&plan.dir.display().to_string())
     ));
@@ -181,10 +169,37 @@ mod tests {
     use super::*;
 
     #[test]
-    fn array_specs_compress_runs() {
-        assert_eq!(array_spec(&[0, 1, 2, 3, 5, 7, 8, 9]), "0-3,5,7-9");
-        assert_eq!(array_spec(&[4]), "4");
-        assert_eq!(array_spec(&[2, 1, 1]), "1-2");
+    fn the_script_lists_its_cells_and_runs_the_cell_entry_point() {
+        let text = "name = \"g\"\nsteps = 10\nseeds = [0, 1, 2]\nalgorithms = [\"ippo\"]\n\
+                    [[scenario]]\nnet = \"synthetic\"\n";
+        let plan = crate::experiment::grid::Grid::from_toml_str(text, "g.toml")
+            .unwrap()
+            .plan("g.toml", Path::new("exp"))
+            .unwrap();
+        let options = SlurmOptions {
+            partition: Some("gpu".into()),
+            max_parallel: Some(4),
+            extra: vec!["--constraint=avx2".into()],
+            ..Default::default()
+        };
+        let s = script(
+            &plan,
+            &[0, 2],
+            Path::new("/opt/traco-sumo"),
+            Path::new("/work"),
+            &options,
+        );
+        for line in [
+            "#SBATCH --array=0-1%4\n",
+            "#SBATCH --chdir=/work\n",
+            "#SBATCH --output=exp/slurm/%A_%a.out\n",
+            "#SBATCH --partition=gpu\n",
+            "#SBATCH --constraint=avx2\n",
+            "cells=(\n  synthetic-ippo-s0\n  synthetic-ippo-s2\n)\n",
+            "exec /opt/traco-sumo experiment cell exp --id \"${cells[$SLURM_ARRAY_TASK_ID]}\"\n",
+        ] {
+            assert!(s.contains(line), "no {line:?} in\n{s}");
+        }
     }
 
     #[test]
