@@ -102,6 +102,7 @@ fn main() {
                     context: d.context,
                     raw_action: d.raw_action,
                     log_prob: d.log_prob,
+                    dist: d.dist,
                     reward: rng.gen_range(-1.0..1.0),
                     neighbour_actions: vec![[0.2, 0.1]; k],
                     neighbour_rewards: vec![0.5; k],
