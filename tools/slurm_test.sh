@@ -39,8 +39,17 @@ BIN=$(realpath "$BIN")
 
 D=$(mktemp -d /tmp/traco-slurm.XXXXXX)
 chmod 700 "$D"
+JOBS=()
 stop() {
-    # Only what this script started, by the pids it recorded.
+    # Only what this script started: its jobs first (so no job step outlives slurmd), then
+    # the daemons by the pids they recorded.
+    if [ ${#JOBS[@]} -gt 0 ] && [ -n "${SLURM_CONF:-}" ]; then
+        scancel "${JOBS[@]}" 2>/dev/null || true
+        for _ in $(seq 60); do
+            squeue -h -j "$(IFS=,; echo "${JOBS[*]}")" 2>/dev/null | grep -q . || break
+            sleep 0.5
+        done
+    fi
     for name in slurmd slurmctld munged; do
         if [ -f "$D/$name.pid" ]; then
             pid=$(cat "$D/$name.pid")
@@ -147,8 +156,9 @@ out=$("$BIN" experiment submit grid.toml --slurm --partition tiny --cpus-per-tas
 echo "$out"
 job=$(echo "$out" | sed -n 's/^submitted job \([0-9]*\).*/\1/p')
 [ -n "$job" ] || fail "no job id in: $out"
+JOBS+=("$job")
 grep -q -- '--array=0-1$' exp/slurm/cells-1.sbatch || fail "the script is not a 2-task array"
-grep -q -- 'experiment cell exp --id "${cells\[$SLURM_ARRAY_TASK_ID\]}"' exp/slurm/cells-1.sbatch \
+grep -qF -- 'experiment cell exp --id "${cells[$SLURM_ARRAY_TASK_ID]}"' exp/slurm/cells-1.sbatch \
     || fail "the tasks do not run the per-cell entry point"
 
 start=$(date +%s)
