@@ -91,10 +91,10 @@ fn the_interval_grid_varies_the_order_interval_through_cell_configs() {
 fn the_small_grid_is_small() {
     let plan = plan_of("configs/experiments/small.toml");
     let trained = plan.cells.iter().filter(|c| !c.is_baseline()).count();
-    assert_eq!(trained, 2 * 3 * 2);
+    assert_eq!(trained, 3 * 2);
     assert_eq!(
         plan.cells.len() - trained,
-        2 * 2 * 2,
+        2 * 2,
         "random and cruise baselines"
     );
     let steps: u64 = plan

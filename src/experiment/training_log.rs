@@ -8,9 +8,12 @@
 //! written at or after the iteration in which the window's last episode ended
 //! (`iter-NNNNNN.ckpt`, every `run.checkpoint_every` iterations). `progress.csv` has one
 //! row per iteration holding the mean success of the episodes that ended in it, so an
-//! iteration in which k episodes ended counts as k episodes with that mean (exact for the
-//! usual k = 1: an episode lasts about 1000 steps, an iteration a few dozen). A run with
-//! fewer than 5 episodes uses all of them; a run with none has no best.
+//! iteration in which k episodes ended counts as k episodes with that mean: exact when
+//! k = 1 (the agent-step batches of docs/results.md's runs, a few dozen env steps each), an
+//! approximation when several episodes end in one iteration (2000-env-step batches end
+//! about two 1000-step episodes each); the window is then still 5 episodes long, and the
+//! iteration it points to is the same either way. A run with fewer than 5 episodes uses
+//! all of them; a run with none has no best.
 
 use std::path::Path;
 
