@@ -11,9 +11,8 @@
 //! iteration in which k episodes ended counts as k episodes with that mean: exact when
 //! k = 1 (the agent-step batches of docs/results.md's runs, a few dozen env steps each), an
 //! approximation when several episodes end in one iteration (2000-env-step batches end
-//! about two 1000-step episodes each); the window is then still 5 episodes long, and the
-//! iteration it points to is the same either way. A run with fewer than 5 episodes uses
-//! all of them; a run with none has no best.
+//! about two 1000-step episodes each), as `progress.csv` keeps no per-episode values. A
+//! run with fewer than 5 episodes uses all of them; a run with none has no best.
 
 use std::path::Path;
 
