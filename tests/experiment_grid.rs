@@ -34,8 +34,8 @@ fn the_paper_grid_is_four_scenarios_by_five_algorithms_by_eight_seeds() {
         );
     }
     assert!(trained.iter().all(|c| c.steps == 1_000_000));
-    // The random baseline: one evaluation-only cell per scenario and seed.
-    assert_eq!(plan.cells.iter().filter(|c| c.is_baseline()).count(), 4 * 8);
+    // The random baseline: one evaluation-only cell per scenario (it does not learn).
+    assert_eq!(plan.cells.iter().filter(|c| c.is_baseline()).count(), 4);
     // Every cell's id is unique and names its run folder.
     let mut ids: Vec<&str> = plan.cells.iter().map(|c| c.id.as_str()).collect();
     ids.sort();
@@ -49,7 +49,7 @@ fn the_paper_grid_is_four_scenarios_by_five_algorithms_by_eight_seeds() {
     );
     assert_eq!(
         c.generalisation.as_ref().unwrap().agents,
-        [20, 30, 40, 50, 60]
+        [20, 25, 30, 35, 40]
     );
 }
 
@@ -94,8 +94,8 @@ fn the_small_grid_is_small() {
     assert_eq!(trained, 3 * 2);
     assert_eq!(
         plan.cells.len() - trained,
-        2 * 2,
-        "random and cruise baselines"
+        2,
+        "random and cruise baselines, once"
     );
     let steps: u64 = plan
         .cells

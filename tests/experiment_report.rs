@@ -136,12 +136,12 @@ fn the_report_aggregates_seeds_picks_best_checkpoints_and_renders_the_paper_tabl
     // The rule's checkpoint for both seeds, and its evaluations [0.5, 0.7].
     has("| traco | 2/2 | best (s0: 6, s1: 6) | 0.600 ± 0.141 | 0.800 ± 0.000 | 0.0200 ± 0.0000 |");
     // A missing evaluation: one seed counted, and the cell listed.
-    has("| traco-nocaf | 1/2 | last | 0.100 ± 0.000 |");
+    has("| traco-nocaf | 1/2 | last | 0.100 | 0.900 | -0.0100 |");
     has("- `intersection-traco-nocaf-s1`: no eval-last-s1000000.json");
     // Ablation (Fig. 7) and the interval table (Table 1) with the paper's rows beside.
     has("## Ablation: the counterfactual advantage (paper Fig. 7)");
     has("| intersection | traco | 2 | 0.300 ± 0.141 |");
-    has("| intersection | traco-nocaf | 1 | 0.100 ± 0.000 |");
+    has("| intersection | traco-nocaf | 1 | 0.100 | 0.900 | -0.0100 |");
     has("| TraCo/1 | intersection | 2 | 0.300 ± 0.141 | -0.0100 ± 0.0000 | 0.900 ± 0.000 | 0.73 ± 0.05, 0.51, 0.73 |");
     has("| TraCo/2 | intersection | 2 | 0.600 ± 0.000 | -0.0100 ± 0.0000 | 0.900 ± 0.000 | 0.72 ± 0.01, 0.51, 0.72 |");
     assert!(!md.contains("## Generalisation"), "no generalisation cells");

@@ -134,9 +134,9 @@ algorithms = ["ippo"]
     let (g, e) = (grid.to_str().unwrap(), exp.to_str().unwrap());
 
     let (stdout, stderr) = ok(&["experiment", "run", g, "--out", e, "--jobs", "2"]);
-    assert!(stdout.contains("8 of 8 cells done"), "{stdout}\n{stderr}");
+    assert!(stdout.contains("6 of 6 cells done"), "{stdout}\n{stderr}");
     assert!(
-        stderr.contains("cells: 8 done, 0 running, 0 left"),
+        stderr.contains("cells: 6 done, 0 running, 0 left"),
         "{stderr}"
     );
 
@@ -208,8 +208,8 @@ algorithms = ["ippo"]
     let before = files_under(&exp.join("runs"));
     let logs_before = files_under(&exp.join("logs"));
     let (stdout, stderr) = ok(&["experiment", "run", g, "--out", e, "--jobs", "2"]);
-    assert!(stderr.contains("8 already done"), "{stderr}");
-    assert!(stdout.contains("8 of 8 cells done"), "{stdout}");
+    assert!(stderr.contains("6 already done"), "{stderr}");
+    assert!(stdout.contains("6 of 6 cells done"), "{stdout}");
     assert_eq!(
         files_under(&exp.join("runs")),
         before,
@@ -223,7 +223,7 @@ algorithms = ["ippo"]
 
     let (status, _) = ok(&["experiment", "status", e]);
     assert!(
-        status.contains("cells: 8 done, 0 running, 0 left of 8"),
+        status.contains("cells: 6 done, 0 running, 0 left of 6"),
         "{status}"
     );
 
@@ -261,9 +261,9 @@ algorithms = ["ippo"]
     let std = ((succ[0] - mean).powi(2) + (succ[1] - mean).powi(2)).sqrt();
     let row = format!("| ippo | 2/2 | last | {mean:.3} ± {std:.3} |");
     assert!(md.contains(&row), "no `{row}` in\n{md}");
-    assert!(md.contains("| random | 2/2 | - |"), "{md}");
+    assert!(md.contains("| random | 1/1 | - |"), "{md}");
     assert!(
-        md.contains("| cruise:4 | 2/2 | - |") && md.contains("0.12-0.17 (cruise 3-8 m/s"),
+        md.contains("| cruise:4 | 1/1 | - |") && md.contains("0.12-0.17 (cruise 3-8 m/s"),
         "{md}"
     );
     assert!(

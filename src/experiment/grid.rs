@@ -58,7 +58,8 @@ pub struct Grid {
     #[serde(default)]
     pub algorithms: Vec<String>,
     /// Evaluation-only cells (`eval --baseline NAME`: `random`, `idle`, `cruise:V`), one
-    /// per scenario and seed; the seed is the environment's (SUMO's) seed.
+    /// per scenario (with the first seed as SUMO's): a baseline does not learn, and every
+    /// cell is evaluated on the same episodes, so more seeds would repeat the same numbers.
     #[serde(default)]
     pub baselines: Vec<String>,
     /// Environments stepped side by side per training cell (`train --envs`).
@@ -422,6 +423,13 @@ impl Grid {
                             && (g.scenarios.is_empty() || g.scenarios.contains(scenario))
                     })
                 };
+                // Baselines do not learn: with the same evaluation episodes every training
+                // seed would give the same numbers, so each is evaluated once per scenario.
+                let baselines: &[String] = if seed == self.seeds[0] {
+                    baselines
+                } else {
+                    &[]
+                };
                 for b in baselines {
                     let variant = baseline_slug(b);
                     let config =
@@ -664,7 +672,6 @@ overrides = { learn = { traco = { order_interval = 2 } } }
                 "synthetic-random-s0",
                 "synthetic-ippo-s0",
                 "synthetic-traco-k2-s0",
-                "synthetic-random-s1",
                 "synthetic-ippo-s1",
                 "synthetic-traco-k2-s1"
             ]

@@ -4,8 +4,8 @@
 //! number formats.
 //!
 //! Numbers: per cell, the evaluation's means over its episodes; per scenario and policy,
-//! the mean and the sample standard deviation (n - 1; 0 with one seed) of those over the
-//! seeds. "best" is the checkpoint the training-log rule picks
+//! the mean and the sample standard deviation (n - 1; the mean alone with one seed) of
+//! those over the seeds. "best" is the checkpoint the training-log rule picks
 //! ([`super::training_log`]); "training max" is that rule's window mean, the kind of
 //! number the MetaDrive reference is.
 
@@ -231,8 +231,10 @@ impl SeedStat {
         Some(Self { mean, std, n })
     }
 
+    /// `mean ± std`; the mean alone for one value (no spread to show).
     fn show(s: Option<Self>, p: usize) -> String {
         match s {
+            Some(s) if s.n == 1 => format!("{:.p$}", s.mean),
             Some(s) => format!("{:.p$} ± {:.p$}", s.mean, s.std),
             None => "n/a".into(),
         }
@@ -788,7 +790,8 @@ pub fn render(
         "## How the numbers are made\n\n\
          - success, safety, efficiency: `traco-sumo eval` of a checkpoint's deterministic policy \
          (the mean action), means over the evaluation episodes; per policy, mean ± sample std \
-         (n - 1) of those means over the seeds (± 0.000 with one seed).\n\
+         (n - 1) of those means over the seeds (the mean alone with one seed). A baseline is \
+         evaluated once per scenario: it does not learn, and every cell sees the same episodes.\n\
          - last: `checkpoints/last.ckpt` after the full budget. best: the checkpoint picked from \
          the training log alone, not by evaluation: the {BEST_WINDOW} consecutive training \
          episodes with the highest mean success rate, then the first numbered checkpoint at or \
