@@ -221,6 +221,15 @@ algorithms = ["ippo"]
         "a rerun ran a command"
     );
 
+    // Another spelling of the folder (or another working folder) finds the same cells.
+    let other = format!("{e}/../exp");
+    let (status, _) = ok(&["experiment", "status", &other]);
+    assert!(
+        status.contains("cells: 6 done, 0 running, 0 left of 6"),
+        "{status}"
+    );
+    let (again, _) = ok(&["experiment", "cell", &other, "--id", "intersection-ippo-s1"]);
+    assert!(again.contains("already done"), "{again}");
     let (status, _) = ok(&["experiment", "status", e]);
     assert!(
         status.contains("cells: 6 done, 0 running, 0 left of 6"),

@@ -306,7 +306,7 @@ impl<'a> CellRunner<'a> {
                     || cell.generalisation.is_some()
                         && (state.evals.get("generalisation") != Some(&generalisation_key(cell))
                             || file_gone("generalisation"))
-                    || cell.eval_best && !state.evals.contains_key("best")
+                    || cell.eval_best && (!state.evals.contains_key("best") || file_gone("best"))
             }
             CellKind::Baseline { .. } => {
                 state.evals.get("baseline") != Some(&baseline_key(cell))

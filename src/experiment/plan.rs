@@ -158,24 +158,32 @@ impl Cell {
         ]
     }
 
-    /// What identifies the training: the fresh train command without its step budget
-    /// (which may grow: the cell then resumes) and the config's text.
+    /// What identifies the training, independent of how the folders are spelled: net,
+    /// algorithm, seed, agents, envs and the config's text (the step budget may grow: the
+    /// cell then resumes).
     pub fn train_identity(&self) -> String {
+        let mut s = format!("--net {} --seed {}", self.net, self.seed);
+        if let Some(a) = self.agents {
+            s.push_str(&format!(" --agents {a}"));
+        }
+        if let Some(e) = self.envs {
+            s.push_str(&format!(" --envs {e}"));
+        }
         match &self.kind {
-            CellKind::Train { config_text, .. } => {
-                let mut cmd = self.train_command().unwrap_or_default();
-                if let Some(i) = cmd.iter().position(|a| a == "--steps") {
-                    cmd.drain(i..i + 2);
-                }
-                let mut s = cmd.join(" ");
-                if let Some(t) = config_text {
-                    s.push_str(&format!(" [config {:016x}]", fnv1a(t.as_bytes())));
-                }
-                s
+            CellKind::Train {
+                algorithm,
+                config_text,
+                ..
+            } => {
+                let config = match config_text {
+                    Some(t) => format!("config {:016x}", fnv1a(t.as_bytes())),
+                    None => "built-in config".to_string(),
+                };
+                format!("train --algo {algorithm} {s} [{config}]")
             }
             CellKind::Baseline { baseline, config } => {
                 format!(
-                    "baseline {baseline} [config {:016x}]",
+                    "baseline {baseline} {s} [config {:016x}]",
                     fnv1a(config.as_bytes())
                 )
             }
@@ -269,10 +277,34 @@ impl Plan {
             });
         }
         let text = read_file(&path)?;
-        serde_json::from_str(&text).map_err(|e| ExperimentError::Read {
+        let mut plan: Plan = serde_json::from_str(&text).map_err(|e| ExperimentError::Read {
             path,
             reason: e.to_string(),
-        })
+        })?;
+        // The folder as given now (another spelling, or another working folder): the
+        // cells' paths under it follow.
+        if plan.dir != exp {
+            let old = plan.dir.clone();
+            let rebase = |p: &mut PathBuf| {
+                if let Ok(rest) = p.strip_prefix(&old) {
+                    *p = exp.join(rest);
+                }
+            };
+            for c in &mut plan.cells {
+                rebase(&mut c.run_dir);
+                if let CellKind::Train {
+                    config: Some(cfg), ..
+                } = &mut c.kind
+                {
+                    rebase(cfg);
+                }
+            }
+            for (p, _) in &mut plan.configs {
+                rebase(p);
+            }
+            plan.dir = exp.to_path_buf();
+        }
+        Ok(plan)
     }
 
     pub fn cell(&self, id: &str) -> Result<&Cell, ExperimentError> {
