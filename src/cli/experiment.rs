@@ -42,12 +42,12 @@ pub enum ExperimentCommand {
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The grid file (TOML; configs/experiments/ has examples).
+    /// The grid file (TOML; configs/experiments/ has examples, docs/experiments.md the keys).
     pub grid: PathBuf,
     /// The experiment folder (default: experiments/<grid name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Cells run side by side.
+    /// Cells run side by side (each cell's train uses one core and a SUMO process).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
 }

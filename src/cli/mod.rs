@@ -37,7 +37,8 @@ pub enum Command {
     Replay(replay::ReplayArgs),
     /// Export a run's policy as an FCD trace written by SUMO, with a per-vehicle outcome file.
     ExportFcd(export_fcd::ExportFcdArgs),
-    /// Run a grid of scenarios x algorithms x seeds (here or on SLURM) and report it.
+    /// Run a grid of scenarios x algorithms x seeds (here or on SLURM) and report it
+    /// (docs/experiments.md).
     Experiment(experiment::ExperimentArgs),
 }
 
