@@ -7,6 +7,7 @@ mod bench_train;
 mod doc_commands;
 mod env;
 mod eval;
+mod experiment;
 mod export_fcd;
 mod fcd_summary;
 mod net_arg;
@@ -42,6 +43,9 @@ pub enum Command {
     ExportFcd(export_fcd::ExportFcdArgs),
     /// Look inside the environment: `env inspect` draws what one agent perceives.
     Env(env::EnvArgs),
+    /// Run a grid of scenarios x algorithms x seeds (here or on SLURM) and report it
+    /// (docs/experiments.md).
+    Experiment(experiment::ExperimentArgs),
 }
 
 /// Runs the parsed command.
@@ -55,5 +59,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(args) => replay::run(args),
         Command::ExportFcd(args) => export_fcd::run(args),
         Command::Env(args) => env::run(args),
+        Command::Experiment(args) => experiment::run(args),
     }
 }
