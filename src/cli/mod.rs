@@ -3,10 +3,14 @@
 
 mod bench;
 mod bench_train;
+#[cfg(test)]
+mod doc_commands;
 mod env;
 mod eval;
+mod experiment;
 mod export_fcd;
 mod fcd_summary;
+mod net_arg;
 mod nets;
 mod replay;
 mod train;
@@ -39,6 +43,9 @@ pub enum Command {
     ExportFcd(export_fcd::ExportFcdArgs),
     /// Look inside the environment: `env inspect` draws what one agent perceives.
     Env(env::EnvArgs),
+    /// Run a grid of scenarios x algorithms x seeds (here or on SLURM) and report it
+    /// (docs/experiments.md).
+    Experiment(experiment::ExperimentArgs),
 }
 
 /// Runs the parsed command.
@@ -52,5 +59,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Replay(args) => replay::run(args),
         Command::ExportFcd(args) => export_fcd::run(args),
         Command::Env(args) => env::run(args),
+        Command::Experiment(args) => experiment::run(args),
     }
 }

@@ -236,7 +236,7 @@ mod tests {
                 adam.zero_grad();
                 (&a * k + &c * 1000.0).sum(Kind::Float).backward();
                 let norm = adam.step().unwrap();
-                assert!((norm - ((k * k) as f64 + 1e6).sqrt()).abs() < 1e-3);
+                assert!((norm - (k * k + 1e6).sqrt()).abs() < 1e-3);
             }
             (a.double_value(&[0]), c.double_value(&[0]))
         };
