@@ -15,7 +15,10 @@ fn check(net: &str, num_agents: Option<usize>, expected_size: usize) {
         &ConformanceConfig {
             seed: 3,
             action_seed: 4,
-            max_steps: 60,
+            // Long enough for random actions to finish agents on every net (since cars
+            // move sideways only while moving forwards, 60 steps finished none on the
+            // bottleneck).
+            max_steps: 200,
         },
     )
     .unwrap_or_else(|e| panic!("{net}: {e}"));
