@@ -272,7 +272,10 @@ fn errors_are_clear() {
     let err = fails(&["train", "--config", &bad, "--net", "synthetic", "--out", o]);
     assert!(err.contains(&bad) && err.contains("run.stesp"), "{err}");
 
-    let bad = write_config(tmp.path(), "[learn.ppo]\nminibatch = 5000\n");
+    let bad = write_config(
+        tmp.path(),
+        "[learn.ppo]\nminibatch = 5000\nbatch_unit = \"agent-steps\"\n",
+    );
     let err = fails(&["train", "--config", &bad, "--net", "synthetic", "--out", o]);
     assert!(err.contains("learn.ppo.minibatch"), "{err}");
     assert!(!out.exists(), "a failed start leaves no run folder");

@@ -60,8 +60,10 @@ pub struct StepRecord {
 /// How a trajectory piece ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TrajectoryEnd {
-    /// A terminal state (success, crash, out of road...): the value after it is 0.
-    Terminated,
+    /// A terminal state (success, crash, out of road...): the agent's own value after it is
+    /// 0. The state is its final view (with the live agents around it): the team critics
+    /// bootstrap the domain's value from it, since the neighbours live on.
+    Terminated(AgentState),
     /// Cut off without a terminal state (horizon, simulator lost): bootstrap with V of the
     /// final state.
     Truncated(AgentState),
@@ -74,8 +76,17 @@ impl TrajectoryEnd {
     /// The state to bootstrap from, `None` for a terminal end.
     pub fn bootstrap_state(&self) -> Option<&AgentState> {
         match self {
-            TrajectoryEnd::Terminated => None,
+            TrajectoryEnd::Terminated(_) => None,
             TrajectoryEnd::Truncated(s) | TrajectoryEnd::Ongoing(s) => Some(s),
+        }
+    }
+
+    /// The state after the last step, however the piece ended.
+    pub fn final_state(&self) -> &AgentState {
+        match self {
+            TrajectoryEnd::Terminated(s)
+            | TrajectoryEnd::Truncated(s)
+            | TrajectoryEnd::Ongoing(s) => s,
         }
     }
 }

@@ -540,8 +540,9 @@ impl RolloutCollector {
             .filter(|id| !flag(&result.terminations, id))
             .map(|id| (*id).clone())
             .collect();
+        let done_set: BTreeSet<AgentId> = done.iter().map(|id| (*id).clone()).collect();
         let mut final_states =
-            self.states_of(&truncated_only, &alive, &result.observations, &result.infos)?;
+            self.states_of(&done_set, &alive, &result.observations, &result.infos)?;
         let mut outcomes = Vec::with_capacity(done.len());
         for id in done {
             let outcome = result
@@ -554,9 +555,13 @@ impl RolloutCollector {
                 })?;
             self.episode.record_outcome(outcome);
             outcomes.push((id.clone(), outcome));
-            let end = match final_states.remove(id) {
-                Some(s) => TrajectoryEnd::Truncated(s),
-                None => TrajectoryEnd::Terminated,
+            let last = final_states.remove(id).ok_or_else(|| {
+                LearnError::EnvContract(format!("no final observation for agent {id}"))
+            })?;
+            let end = if truncated_only.contains(id) {
+                TrajectoryEnd::Truncated(last)
+            } else {
+                TrajectoryEnd::Terminated(last)
             };
             if let (Some(rollout), Some(steps)) = (record.as_deref_mut(), self.open.remove(id)) {
                 rollout.trajectories.push(Trajectory {

@@ -233,7 +233,8 @@ pub struct NeighbourhoodConfig {
     /// the environment reports farther away are ignored.
     pub radius: f32,
     /// At most this many neighbours (the nearest) are fed to the networks; tensors are
-    /// padded to this size and masked.
+    /// padded to this size and masked. 16: on the intersection 48% of agent-steps have
+    /// more than 8 agents within 40 m and 1% more than 16 (an IPPO episode's FCD trace).
     pub max_neighbours: usize,
 }
 
@@ -241,7 +242,7 @@ impl Default for NeighbourhoodConfig {
     fn default() -> Self {
         Self {
             radius: 40.0,
-            max_neighbours: 8,
+            max_neighbours: 16,
         }
     }
 }
@@ -305,8 +306,13 @@ pub struct TracoConfig {
     pub alpha: f64,
     /// Order re-issue interval k in steps: an order is held for k steps (Table 1: 1..8).
     pub order_interval: usize,
-    /// Weight of the coordinator's Q_tot ascent along dQ_tot/dz (eq. 12) in the loss.
+    /// Weight of the coordinator's Q_tot ascent along dQ_tot/dz (eq. 12) in the loss; it
+    /// acts only on samples whose PPO ratio is inside the clip range.
     pub order_ascent_coef: f64,
+    /// Order dropout: the probability that an order issued in training is the null order
+    /// z = 0, so that the actor learns to act on its own observation and a(z^-) in eq. (5)
+    /// is an action of the trained policy (the paper is silent; 0 turns it off).
+    pub null_order_prob: f64,
 }
 
 impl Default for TracoConfig {
@@ -318,6 +324,7 @@ impl Default for TracoConfig {
             alpha: 0.5,
             order_interval: 1,
             order_ascent_coef: 0.1,
+            null_order_prob: 0.1,
         }
     }
 }
@@ -448,6 +455,12 @@ impl LearnConfig {
         })?;
         check(t.order_ascent_coef >= 0.0, || {
             "traco.order_ascent_coef must be >= 0".into()
+        })?;
+        check((0.0..1.0).contains(&t.null_order_prob), || {
+            format!(
+                "traco.null_order_prob must be in [0, 1), got {}",
+                t.null_order_prob
+            )
         })?;
         if self.algorithm == AlgorithmName::TracoNocaf {
             self.traco.alpha = 0.0;

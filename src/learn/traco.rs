@@ -5,8 +5,9 @@
 //! Networks (all under one `VarStore`, named sub-paths):
 //! - `coordinator`: z_i = tanh(MLP([o_i, CrossAttention(q = o_i, k/v = s_i)])) in
 //!   (-1, 1)^{d_z} (sec. 3.1). s_i are the observations of the agents within 40 m (each
-//!   token [o_j, relative position / radius]), padded and masked; a learned empty slot
-//!   makes zero neighbours well defined ([`CrossAttention`]).
+//!   token [o_j, relative position / radius]), the nearest `neighbourhood.max_neighbours`
+//!   (16: more than 99% of domains on the intersection), padded and masked; a learned
+//!   empty slot makes zero neighbours well defined ([`CrossAttention`]).
 //! - `actor`: pi(a | o_i, z_i), the shared Gaussian policy (eq. 1).
 //! - `critic`: V_i(o_i) for the individual advantage A^s (eq. 7).
 //! - `v_tot`: V_tot(s_i), centralised over the domain (eq. 8), trained on the domain reward
@@ -20,18 +21,30 @@
 //! max_neighbours]. The other agents' actions a_-i are the ones they took at that step, so
 //! they stay fixed when a_i is varied.
 //!
+//! The team critics are values of the domain, which goes on when the ego ends: V_tot's
+//! lambda-returns and Q_tot's one-step target bootstrap from V_tot of each trajectory's
+//! final state (the ego's last view with the live agents around it), a terminated one
+//! included. The ego's own critic V_i bootstraps 0 there, as usual.
+//!
 //! Counterfactual advantage (eq. 5): A^D = Q_tot(s_i, a_i, a_-i) - Q_tot(s_i, a_i^-, a_-i)
 //! where a_i is the action actually taken under the order z_i and a_i^- = clip(mu(o_i, z^-))
-//! is the policy mean under the **null order z^- = 0** (the centre of the order box: the
-//! actor "acting on its own observation"). Using the taken action (not the mean under z_i)
-//! makes A^D depend on the sampled action, so it carries credit into the policy gradient.
-//! A_i = A^s + alpha A^D (eq. 6), then standardised per minibatch.
+//! is the policy mean under the **null order z^- = 0**. The paper writes a(z_i) for the
+//! first term; we take the sampled action because an advantage that does not depend on
+//! the action sampled in a state adds nothing to the expected policy gradient (it acts as
+//! a baseline), so A^D would only add noise (COMA uses the taken action too). The null
+//! order is in the actor's training distribution: a share `traco.null_order_prob` of the
+//! orders issued in training is z = 0 (order dropout), so a_i^- is what the trained
+//! policy does on its own observation, not an extrapolation to an input it never saw.
+//! A_i = std(A^s) + alpha std(A^D) (eq. 6), each standardised over the batch first
+//! ([`combine_advantages`]), then standardised again per minibatch by the PPO core.
 //!
 //! Coordinator training: through the PPO loss (z is recomputed with gradient from the state
 //! the order was issued in), plus the ascent of eq. (12): the coordinator follows
 //! dQ_tot(s_i, clip(mu(o_i, z_i)), a_-i)/dz_i. That gradient is taken w.r.t. z_i only and
 //! applied to the coordinator's parameters through z_i (DDPG-style), so the actor and Q_tot
-//! are not moved by it.
+//! are not moved by it; it acts only on samples whose PPO ratio is inside the clip range,
+//! so it cannot move the policy past PPO's trust region (the KL penalty, whose gradient
+//! reaches z too, bounds it further).
 //!
 //! Orders are re-issued every k = `traco.order_interval` steps and held in between
 //! (Table 1). An update invalidates held orders (they were issued by the old coordinator),
@@ -43,6 +56,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use tch::nn::{self, Module};
 use tch::{Device, Kind, Tensor};
@@ -71,6 +85,54 @@ pub fn counterfactual_advantage(
     null_order_action: &Tensor,
 ) -> Tensor {
     q(taken) - q(null_order_action)
+}
+
+/// Eq. (6) with each advantage standardised over the batch first: A = std(A^s) + alpha
+/// std(A^D). Without it alpha would weigh A^D in team-reward units (the sum over a domain
+/// of up to 16 agents) against A^s in one agent's, and A^D would dominate.
+pub fn combine_advantages(adv_s: &[f32], adv_d: &[f32], alpha: f32) -> Vec<f32> {
+    let standard = |v: &[f32]| -> Vec<f32> {
+        let n = v.len().max(1) as f32;
+        let m = v.iter().sum::<f32>() / n;
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f32>() / n).sqrt();
+        v.iter().map(|x| (x - m) / (sd + 1e-8)).collect()
+    };
+    if alpha == 0.0 {
+        return adv_s.to_vec();
+    }
+    standard(adv_s)
+        .into_iter()
+        .zip(standard(adv_d))
+        .map(|(s, d)| s + alpha * d)
+        .collect()
+}
+
+/// The team critics' targets along each trajectory (`spans`): the GAE lambda-return of
+/// V_tot on the domain reward (eq. 8) and the one-step Q_tot target r_tot + gamma
+/// V_tot(s_{t+1}) (eq. 10). `next_v_tot[k]` is V_tot of trajectory k's final state, the
+/// domain's value after its last step, which is not 0 when the ego terminated (its
+/// neighbours live on).
+pub fn team_targets(
+    spans: &[std::ops::Range<usize>],
+    r_tot: &[f32],
+    v_tot: &[f32],
+    next_v_tot: &[f32],
+    gamma: f32,
+    lambda: f32,
+) -> (Vec<f32>, Vec<f32>) {
+    let (_, ret_tot) = gae_batch(spans, r_tot, v_tot, next_v_tot, gamma, lambda);
+    let mut q_target = vec![0f32; r_tot.len()];
+    for (span, &after) in spans.iter().zip(next_v_tot) {
+        for t in span.clone() {
+            let next = if t + 1 < span.end {
+                v_tot[t + 1]
+            } else {
+                after
+            };
+            q_target[t] = r_tot[t] + gamma * next;
+        }
+    }
+    (ret_tot, q_target)
 }
 
 /// The coordinator f_phi(o_i, s_i) (sec. 3.1).
@@ -152,7 +214,8 @@ impl DomainPool {
 #[derive(Debug, Clone)]
 struct HeldOrder {
     z: Vec<f32>,
-    source: Arc<AgentState>,
+    /// The state the order was issued from; `None` for the null order (order dropout).
+    source: Option<Arc<AgentState>>,
     age: usize,
 }
 
@@ -305,16 +368,28 @@ impl Learner for Traco {
                     .orders(&self.obs(&states), &self.neighbourhoods(&states, None))
             });
             let z = to_vec(&z);
+            let dz = self.config.traco.order_dim;
             for (row, &i) in due.iter().enumerate() {
-                let dz = self.config.traco.order_dim;
-                self.held.insert(
-                    agents[i].0.clone(),
+                // Order dropout: in training a share of the orders is the null order, so
+                // the actor learns what "acting on its own observation" means and a(z^-)
+                // in eq. (5) is an action of the trained policy, not an extrapolation.
+                let null = mode == ActMode::Sample
+                    && self.config.traco.null_order_prob > 0.0
+                    && rng.gen::<f64>() < self.config.traco.null_order_prob;
+                let held = if null {
+                    HeldOrder {
+                        z: vec![0.0; dz],
+                        source: None,
+                        age: 0,
+                    }
+                } else {
                     HeldOrder {
                         z: z[row * dz..(row + 1) * dz].to_vec(),
-                        source: Arc::new(agents[i].1.clone()),
+                        source: Some(Arc::new(agents[i].1.clone())),
                         age: 0,
-                    },
-                );
+                    }
+                };
+                self.held.insert(agents[i].0.clone(), held);
             }
         }
         let orders: Vec<HeldOrder> = agents
@@ -334,7 +409,7 @@ impl Learner for Traco {
             .map(|(d, h)| Decision {
                 context: ActorContext {
                     extra: h.z,
-                    source: Some(h.source),
+                    source: h.source,
                 },
                 ..d
             })
@@ -369,10 +444,17 @@ impl Learner for Traco {
         let n = batch.len;
         let steps: Vec<_> = rollout.steps().collect();
         let states: Vec<&AgentState> = steps.iter().map(|s| &s.state).collect();
+        // The order each step acted on: recomputed with gradient from the state it was
+        // issued in, or the null order (order dropout), which stays 0.
         let sources: Vec<&AgentState> = steps
             .iter()
             .map(|s| s.context.source.as_deref().unwrap_or(&s.state))
             .collect();
+        let issued: Vec<f32> = steps
+            .iter()
+            .map(|s| f32::from(u8::from(s.context.source.is_some())))
+            .collect();
+        let issued = vector(&issued).unsqueeze(-1);
         let nb_actions: Vec<&[[f32; 2]]> = steps
             .iter()
             .map(|s| s.neighbour_actions.as_slice())
@@ -385,9 +467,8 @@ impl Learner for Traco {
             super::buffer::action_matrix(steps.iter().map(|s| &s.raw_action)).clamp(-1.0, 1.0);
         let boot: Vec<&AgentState> = rollout.bootstraps().into_iter().map(|(_, s)| s).collect();
         let boot_obs = self.obs(&boot);
-        let boot_domain = DomainPool::of(&self.neighbourhoods(&boot, None));
 
-        // A^s: own reward, V_i(o_i) (eq. 7).
+        // A^s: own reward, V_i(o_i) (eq. 7); the ego's own value is 0 after its end.
         let values = self.batch_values(|| self.nets.critic.forward(&obs).squeeze_dim(-1), n);
         let next_v = rollout.bootstrap_values(&self.batch_values(
             || self.nets.critic.forward(&boot_obs).squeeze_dim(-1),
@@ -402,29 +483,31 @@ impl Learner for Traco {
             lambda,
         );
 
-        // V_tot on the domain reward r_tot (eq. 8), and the Q_tot target r_tot + gamma V_tot(s') (eq. 10).
+        // V_tot on the domain reward r_tot (eq. 8) and the Q_tot target r_tot + gamma
+        // V_tot(s') (eq. 10). These are values of the domain, which goes on when the ego
+        // ends: every trajectory bootstraps V_tot from its final state (the ego's last view
+        // with the live agents around it), a terminated one too.
         let r_tot: Vec<f32> = steps
             .iter()
             .map(|s| s.reward + s.neighbour_rewards.iter().sum::<f32>())
             .collect();
+        let finals: Vec<&AgentState> = rollout
+            .trajectories
+            .iter()
+            .map(|t| t.end.final_state())
+            .collect();
         let v_tot = self.batch_values(|| self.nets.v_tot_of(&obs, &domain), n);
-        let next_v_tot = rollout.bootstrap_values(
-            &self.batch_values(|| self.nets.v_tot_of(&boot_obs, &boot_domain), boot.len()),
+        let final_domain = DomainPool::of(&self.neighbourhoods(&finals, None));
+        let next_v_tot = self.batch_values(
+            || self.nets.v_tot_of(&self.obs(&finals), &final_domain),
+            finals.len(),
         );
-        let (_, ret_tot) = gae_batch(&batch.spans, &r_tot, &v_tot, &next_v_tot, gamma, lambda);
-        let mut q_target = vec![0f32; n];
-        for (span, &after) in batch.spans.iter().zip(&next_v_tot) {
-            for t in span.clone() {
-                let next = if t + 1 < span.end {
-                    v_tot[t + 1]
-                } else {
-                    after
-                };
-                q_target[t] = r_tot[t] + gamma * next;
-            }
-        }
+        let (ret_tot, q_target) =
+            team_targets(&batch.spans, &r_tot, &v_tot, &next_v_tot, gamma, lambda);
 
-        // A^D (eq. 5) with the null order z^- = 0, and A = A^s + alpha A^D (eq. 6).
+        // A^D (eq. 5): Q_tot of the taken action against Q_tot of a(z^-), the policy mean
+        // under the null order; A = std(A^s) + alpha std(A^D) (eq. 6), each standardised
+        // over the batch first so that alpha weighs two unit-scale signals.
         let adv_d = if caf && n > 0 {
             to_vec(&tch::no_grad(|| {
                 let null_action = self
@@ -444,17 +527,14 @@ impl Learner for Traco {
         } else {
             vec![0.0; n]
         };
-        let adv: Vec<f32> = adv_s
-            .iter()
-            .zip(&adv_d)
-            .map(|(s, d)| s + alpha as f32 * d)
-            .collect();
+        let adv = combine_advantages(&adv_s, &adv_d, if caf { alpha as f32 } else { 0.0 });
         let (adv_t, ret_t, old_v) = (vector(&adv), vector(&ret), vector(&values));
         let (ret_tot_t, old_v_tot, q_target_t) =
             (vector(&ret_tot), vector(&v_tot), vector(&q_target));
 
         // Update: eq. (1) through the recomputed orders, the critics, eq. (11) and eq. (12).
         let nets = &self.nets;
+        let clip = cfg.clip;
         let mut stats = run_epochs(&cfg, n, rng, self.model.ppo_parts(), |idx| {
             let sel = |t: &Tensor| t.index_select(0, idx);
             let sel_nb = |t: &NeighbourTensors| NeighbourTensors {
@@ -463,12 +543,13 @@ impl Learner for Traco {
                 actions: sel(&t.actions),
             };
             let (o, mb_domain, mb_src_nb) = (sel(&obs), domain.rows(idx), sel_nb(&src_nb));
-            let z = nets.coordinator.orders(&sel(&src_obs), &mb_src_nb);
+            let z = nets.coordinator.orders(&sel(&src_obs), &mb_src_nb) * sel(&issued);
             let mu = nets
                 .actor
                 .mean(&Tensor::cat(&[o.shallow_clone(), z.shallow_clone()], 1));
+            let behaviour = batch.behaviour(idx);
             let (surrogate, entropy) =
-                policy_terms(&cfg, &nets.actor, &mu, &batch.behaviour(idx), &sel(&adv_t));
+                policy_terms(&cfg, &nets.actor, &mu, &behaviour, &sel(&adv_t));
             let v = nets.critic.forward(&o).squeeze_dim(-1);
             let vt = nets.v_tot_of(&o, &mb_domain);
             let critics = value_loss(&v, &sel(&old_v), &sel(&ret_t), cfg.value_clip)
@@ -477,17 +558,24 @@ impl Learner for Traco {
                 // Eq. (11): MSE of Q_tot towards r_tot + gamma V_tot(s_{t+1}).
                 let q = nets.q_tot_of(&o, &sel(&taken), &mb_domain);
                 let q_loss = (q - sel(&q_target_t)).square().mean(Kind::Float);
-                // Eq. (12): ascend Q_tot along dQ/dz, applied to the coordinator only. The
-                // policy mean above is mu(o, z) already: dQ/dz is taken through it (keeping
-                // the graph for the loss's backward) instead of a second actor pass on a
-                // detached copy of z; only z's gradient is computed, no weight gets one.
+                // Eq. (12): ascend Q_tot along dQ/dz, applied to the coordinator only, and
+                // only where the PPO ratio is still inside [1 - clip, 1 + clip]: outside,
+                // the surrogate stops moving the policy and so does this term (the KL
+                // penalty, whose gradient also reaches z, bounds the rest). dQ/dz is
+                // taken through mu(o, z) (graph kept for the loss's backward).
                 let q_of_z = nets
                     .q_tot_of(&o, &mu.clamp(-1.0, 1.0), &mb_domain)
                     .sum(Kind::Float);
                 let dq_dz = Tensor::f_run_backward(&[q_of_z], &[&z], true, false)?.remove(0);
-                let order_ascent = -(&z * dq_dz.detach())
-                    .sum_dim_intlist(&[1i64][..], false, Kind::Float)
-                    .mean(Kind::Float);
+                let inside = tch::no_grad(|| {
+                    let ratio =
+                        (nets.actor.log_prob(&mu, &behaviour.actions) - &behaviour.log_prob).exp();
+                    (ratio - 1.0).abs().le(clip).to_kind(Kind::Float)
+                });
+                let order_ascent =
+                    -((&z * dq_dz.detach()).sum_dim_intlist(&[1i64][..], false, Kind::Float)
+                        * inside)
+                        .mean(Kind::Float);
                 let log = q_loss.double_value(&[]);
                 (q_loss * cfg.value_coef + order_ascent * ascent, log)
             } else {
@@ -598,6 +686,122 @@ mod tests {
         assert_ne!(zs[5], zs[6]);
         t.agent_finished(&id);
         assert!(t.held.is_empty());
+    }
+
+    /// The team targets when the ego's trajectory ends while its neighbours live on: the
+    /// last step's Q_tot target is r_tot + gamma V_tot(final state), not r_tot, and the
+    /// lambda-return bootstraps the same value, whether the ego succeeded, crashed or was
+    /// truncated (the domain's value does not end with the ego).
+    #[test]
+    fn team_targets_bootstrap_the_domain_when_the_ego_ends() {
+        let spans = vec![0..2, 2..3];
+        let r_tot = [1.0f32, 10.0, -10.0]; // ego 1: arrives (+10); ego 2: crashes (-10)
+        let v_tot = [2.0f32, 3.0, 1.0];
+        let after = [4.0f32, 5.0]; // V_tot of each final domain
+        let (ret, q) = team_targets(&spans, &r_tot, &v_tot, &after, 0.9, 1.0);
+        assert!((q[0] - (1.0 + 0.9 * 3.0)).abs() < 1e-6, "{q:?}");
+        assert!((q[1] - (10.0 + 0.9 * 4.0)).abs() < 1e-6, "{q:?}");
+        assert!((q[2] - (-10.0 + 0.9 * 5.0)).abs() < 1e-6, "{q:?}");
+        // lambda = 1: the discounted sum of r_tot plus the bootstrap.
+        assert!((ret[1] - (10.0 + 0.9 * 4.0)).abs() < 1e-5, "{ret:?}");
+        assert!(
+            (ret[0] - (1.0 + 0.9 * 10.0 + 0.81 * 4.0)).abs() < 1e-5,
+            "{ret:?}"
+        );
+    }
+
+    /// The update bootstraps V_tot from a terminated trajectory's final state: the value it
+    /// trains towards at the last step is r_tot + gamma V_tot(final), which differs from r_tot.
+    #[test]
+    fn a_terminated_ego_keeps_its_domains_value() {
+        use crate::learn::buffer::{StepRecord, Trajectory, TrajectoryEnd};
+        let t = small(1);
+        let last = state(vec![0.3, 0.2, 0.1], 3);
+        let finals = [&last];
+        let domain = DomainPool::of(&t.neighbourhoods(&finals, None));
+        let v_final = tch::no_grad(|| t.nets.v_tot_of(&t.obs(&finals), &domain)).double_value(&[0]);
+        assert!(
+            v_final.abs() > 1e-4,
+            "an untrained V_tot of a busy domain is not exactly 0"
+        );
+        let step = StepRecord {
+            state: state(vec![0.1, 0.2, 0.3], 3),
+            context: ActorContext::default(),
+            raw_action: [0.0, 0.0],
+            log_prob: 0.0,
+            dist: Default::default(),
+            reward: 10.0,
+            neighbour_actions: vec![[0.0; 2]; 3],
+            neighbour_rewards: vec![0.5; 3],
+            global_reward: 0.0,
+        };
+        let rollout = Rollout {
+            trajectories: vec![Trajectory {
+                agent: AgentId("a".into()),
+                episode: 0,
+                steps: vec![step],
+                end: TrajectoryEnd::Terminated(last.clone()),
+            }],
+            env_steps: 1,
+        };
+        let f = rollout.trajectories[0].end.final_state();
+        assert_eq!(f, &last);
+        // The same computation the update makes.
+        let (_, q) = team_targets(
+            &rollout.spans(),
+            &[11.5],
+            &[0.0],
+            &[v_final as f32],
+            0.99,
+            0.95,
+        );
+        assert!((q[0] as f64 - (11.5 + 0.99 * v_final)).abs() < 1e-5);
+    }
+
+    /// A^D's sign where following the order helps the team: Q_tot rewards actions near the
+    /// coordinated one; the taken action followed the order, the null order's action did
+    /// not, so A^D > 0; an action that ignored the order scores below the null order.
+    #[test]
+    fn following_a_helpful_order_has_a_positive_counterfactual_advantage() {
+        let coordinated = Tensor::of_slice(&[0.8f32, 0.0]).reshape(&[1, 2]);
+        let q = |a: &Tensor| {
+            -(a - &coordinated)
+                .square()
+                .sum_dim_intlist(&[1i64][..], false, Kind::Float)
+        };
+        let null = Tensor::of_slice(&[0.2f32, 0.0, 0.2, 0.0]).reshape(&[2, 2]);
+        let taken = Tensor::of_slice(&[0.75f32, 0.0, -0.6, 0.0]).reshape(&[2, 2]);
+        let ad = to_vec(&counterfactual_advantage(q, &taken, &null));
+        assert!(ad[0] > 0.0 && ad[1] < 0.0, "{ad:?}");
+    }
+
+    /// Order dropout: with `null_order_prob` 1 every order issued in training is the null
+    /// order (z = 0, no source), so a(z^-) is an action the actor trains on; in
+    /// deterministic acting, and with the probability 0, no order is null.
+    #[test]
+    fn order_dropout_issues_null_orders_in_training_only() {
+        let ids: Vec<AgentId> = (0..5).map(|k| AgentId(format!("a{k}"))).collect();
+        let states: Vec<AgentState> = (0..5)
+            .map(|k| state(vec![0.1 * k as f32, 0.5, 0.9], 2))
+            .collect();
+        let views: Vec<(&AgentId, &AgentState)> = ids.iter().zip(&states).collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for (p, mode, expect_null) in [
+            (0.999, ActMode::Sample, true),
+            (0.999, ActMode::Deterministic, false),
+            (0.0, ActMode::Sample, false),
+        ] {
+            let mut t = small(1);
+            t.config.traco.null_order_prob = p;
+            let d = t.act(&views, mode, &mut rng).unwrap();
+            for x in &d {
+                let null = x.context.source.is_none();
+                assert_eq!(null, expect_null, "p {p}, {mode:?}");
+                if null {
+                    assert!(x.context.extra.iter().all(|&v| v == 0.0));
+                }
+            }
+        }
     }
 
     #[test]

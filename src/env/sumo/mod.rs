@@ -1021,8 +1021,21 @@ impl SumoCore {
                 a.last_observation.clone_from(&self.scratch_obs);
             }
             let mut info = AgentInfo::default();
-            if let Some(i) = poses.iter().position(|p| p.id == *id) {
-                self.finder.neighbours_of(&poses, i, &mut info.neighbours);
+            match poses.iter().position(|p| p.id == *id) {
+                Some(i) => self.finder.neighbours_of(&poses, i, &mut info.neighbours),
+                None => {
+                    // An agent that finished in this step: its final view's neighbours are
+                    // the live agents around it (team critics bootstrap from them).
+                    let mut with_ego = poses.clone();
+                    with_ego.push(AgentPose {
+                        id: id.clone(),
+                        position: centre,
+                        heading,
+                    });
+                    let ego = with_ego.len() - 1;
+                    self.finder
+                        .neighbours_of(&with_ego, ego, &mut info.neighbours);
+                }
             }
             infos.insert(id.clone(), info);
         }
