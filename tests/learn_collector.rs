@@ -1,5 +1,6 @@
 //! The rollout collector's bookkeeping on a scripted environment whose every observation,
-//! reward and ending is known: terminated trajectories bootstrap with 0, truncated ones
+//! reward and ending is known: terminated trajectories bootstrap with 0 (and keep their
+//! final view), truncated ones
 //! from the final observation, trajectories cut by the end of a rollout from the current
 //! observation (and go on in the next rollout); each step stores its neighbours' actions
 //! (as sent, clipped) and rewards of that same step, aligned with the neighbours.
@@ -307,8 +308,16 @@ fn endings_bootstraps_and_neighbour_alignment() {
     assert_eq!(steps(1), [1, 2, 3]);
     assert_eq!(steps(2), [1, 2]);
     assert_eq!(steps(3), [2, 3], "d acts from the step after it appeared");
-    // a crashed: a terminal state, no bootstrap.
-    assert_eq!(trajectory(&rollout, 0).end, TrajectoryEnd::Terminated);
+    // a crashed: a terminal state, no bootstrap of its own value; the end keeps its final
+    // view (the team critics' domain), with the agents alive after the step around it.
+    match &trajectory(&rollout, 0).end {
+        TrajectoryEnd::Terminated(s) => {
+            assert_eq!(s.obs, obs(0, 2, 0));
+            let ids: Vec<&str> = s.neighbours.iter().map(|n| n.id.0.as_str()).collect();
+            assert_eq!(ids, ["b", "d"]);
+        }
+        e => panic!("a: {e:?}"),
+    }
     // c hit the horizon: bootstrap from its final observation, returned with step 2.
     match &trajectory(&rollout, 2).end {
         TrajectoryEnd::Truncated(s) => assert_eq!(s.obs, obs(2, 2, 0)),
@@ -341,7 +350,7 @@ fn endings_bootstraps_and_neighbour_alignment() {
         };
         assert_eq!(next[k], expected, "{}", t.agent);
         assert_eq!(
-            t.end == TrajectoryEnd::Terminated,
+            matches!(t.end, TrajectoryEnd::Terminated(_)),
             next[k] == 0.0,
             "{}",
             t.agent
