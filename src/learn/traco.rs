@@ -35,8 +35,8 @@
 //! order is in the actor's training distribution: a share `traco.null_order_prob` of the
 //! orders issued in training is z = 0 (order dropout), so a_i^- is what the trained
 //! policy does on its own observation, not an extrapolation to an input it never saw.
-//! A_i = std(A^s) + alpha std(A^D) (eq. 6), each standardised over the batch first
-//! ([`combine_advantages`]), then standardised again per minibatch by the PPO core.
+//! A_i = A^s + alpha A^D / (1 + n_i) (eq. 6 with A^D in one agent's units, n_i the
+//! domain's size: [`combine_advantages`]), then standardised per minibatch by the PPO core.
 //!
 //! Coordinator training: through the PPO loss (z is recomputed with gradient from the state
 //! the order was issued in), plus the ascent of eq. (12): the coordinator follows
@@ -87,23 +87,25 @@ pub fn counterfactual_advantage(
     q(taken) - q(null_order_action)
 }
 
-/// Eq. (6) with each advantage standardised over the batch first: A = std(A^s) + alpha
-/// std(A^D). Without it alpha would weigh A^D in team-reward units (the sum over a domain
-/// of up to 16 agents) against A^s in one agent's, and A^D would dominate.
-pub fn combine_advantages(adv_s: &[f32], adv_d: &[f32], alpha: f32) -> Vec<f32> {
-    let standard = |v: &[f32]| -> Vec<f32> {
-        let n = v.len().max(1) as f32;
-        let m = v.iter().sum::<f32>() / n;
-        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f32>() / n).sqrt();
-        v.iter().map(|x| (x - m) / (sd + 1e-8)).collect()
-    };
-    if alpha == 0.0 {
-        return adv_s.to_vec();
-    }
-    standard(adv_s)
-        .into_iter()
-        .zip(standard(adv_d))
-        .map(|(s, d)| s + alpha * d)
+/// Eq. (6) with A^D in one agent's units: A = A^s + alpha A^D / (1 + n_i), n_i the number
+/// of neighbours in agent i's domain. Q_tot is a value of r_tot, the summed reward of the
+/// 1 + n_i agents in the domain, so the raw A^D is about 1 + n_i times larger than an
+/// agent's own advantage and alpha on it would let it dominate. Dividing keeps A^D's own
+/// scale otherwise: while Q_tot has learned little, A^D is small and adds little; a
+/// separate standardisation of A^D (tried) blew that early noise up to the size of A^s and
+/// stopped TraCo learning on the synthetic track (success 0.02 -> 0.09 in 12 iterations,
+/// against 0.92 without A^D).
+pub fn combine_advantages(
+    adv_s: &[f32],
+    adv_d: &[f32],
+    domain_sizes: &[f32],
+    alpha: f32,
+) -> Vec<f32> {
+    adv_s
+        .iter()
+        .zip(adv_d)
+        .zip(domain_sizes)
+        .map(|((s, d), n)| s + alpha * d / (1.0 + n))
         .collect()
 }
 
@@ -506,8 +508,8 @@ impl Learner for Traco {
             team_targets(&batch.spans, &r_tot, &v_tot, &next_v_tot, gamma, lambda);
 
         // A^D (eq. 5): Q_tot of the taken action against Q_tot of a(z^-), the policy mean
-        // under the null order; A = std(A^s) + alpha std(A^D) (eq. 6), each standardised
-        // over the batch first so that alpha weighs two unit-scale signals.
+        // under the null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's
+        // units), then standardised per minibatch by the PPO core.
         let adv_d = if caf && n > 0 {
             to_vec(&tch::no_grad(|| {
                 let null_action = self
@@ -527,7 +529,24 @@ impl Learner for Traco {
         } else {
             vec![0.0; n]
         };
-        let adv = combine_advantages(&adv_s, &adv_d, if caf { alpha as f32 } else { 0.0 });
+        let nb = &self.config.neighbourhood;
+        let domain_sizes: Vec<f32> = states
+            .iter()
+            .map(|s| {
+                let n = s
+                    .neighbours
+                    .iter()
+                    .filter(|x| x.distance <= nb.radius)
+                    .count();
+                n.min(nb.max_neighbours) as f32
+            })
+            .collect();
+        let adv = combine_advantages(
+            &adv_s,
+            &adv_d,
+            &domain_sizes,
+            if caf { alpha as f32 } else { 0.0 },
+        );
         let (adv_t, ret_t, old_v) = (vector(&adv), vector(&ret), vector(&values));
         let (ret_tot_t, old_v_tot, q_target_t) =
             (vector(&ret_tot), vector(&v_tot), vector(&q_target));
