@@ -2,6 +2,8 @@
 //! prefix of the full trace's timesteps and then says "truncated".
 
 use proptest::prelude::*;
+use std::io::Write as _;
+use traco_sumo::fcd::parse::maybe_gunzip;
 use traco_sumo::fcd::{FcdError, FcdReader, Timestep};
 
 fn trace() -> String {
@@ -55,7 +57,7 @@ proptest! {
         let end = full.rfind("</fcd-export>").unwrap() + "</fcd-export>".len();
         match err {
             None => prop_assert!(cut >= end, "cut at {} finished without error", cut),
-            Some(FcdError::Empty { .. }) => prop_assert!(full[..cut].find("<fcd-export").is_none()),
+            Some(FcdError::Empty { .. }) => prop_assert_eq!(cut, 0),
             Some(e) => prop_assert!(e.is_truncated(), "cut at {}: {}", cut, e),
         }
     }
@@ -78,6 +80,61 @@ proptest! {
         if let Some(e) = err {
             // Every message names the input.
             prop_assert!(e.to_string().contains("p.xml"), "{}", e);
+        }
+    }
+}
+
+/// What a reader of a trace cut after `cut` bytes must say: the timesteps before the cut,
+/// then "truncated" (or nothing for a cut after `</fcd-export>`, "empty" for no bytes).
+fn check_cut(full: &str, all: &[Timestep], steps: &[Timestep], err: Option<FcdError>, cut: usize) {
+    assert!(steps.len() <= all.len(), "cut at {cut}: too many timesteps");
+    assert_eq!(steps, &all[..steps.len()], "cut at {cut}: not a prefix");
+    let end = full.rfind("</fcd-export>").unwrap() + "</fcd-export>".len();
+    match err {
+        None => assert!(cut >= end, "cut at {cut} finished without error"),
+        Some(FcdError::Empty { .. }) => assert_eq!(cut, 0, "cut at {cut} called empty"),
+        Some(e) => assert!(e.is_truncated(), "cut at {cut}: {e}"),
+    }
+}
+
+/// Every cut point, not a sample: the header comment, the XML declaration, the `<!` of a
+/// comment (the cut the property test found at 41), the middle of an entity.
+#[test]
+fn a_trace_cut_at_every_byte_yields_a_prefix_then_truncated() {
+    let full = trace();
+    let (all, err) = read(full.as_bytes());
+    assert!(err.is_none());
+    for cut in 0..=full.len() {
+        let (steps, err) = read(&full.as_bytes()[..cut]);
+        check_cut(&full, &all, &steps, err, cut);
+    }
+}
+
+/// The same for a gzip trace cut at every byte of the compressed stream: never an error
+/// other than "truncated", and the timesteps before the cut are yielded.
+#[test]
+fn a_gzip_trace_cut_at_every_byte_yields_a_prefix_then_truncated() {
+    let full = trace();
+    let (all, _) = read(full.as_bytes());
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    gz.write_all(full.as_bytes()).unwrap();
+    let bytes = gz.finish().unwrap();
+    for cut in 2..bytes.len() {
+        let input = maybe_gunzip(std::io::Cursor::new(bytes[..cut].to_vec())).unwrap();
+        let mut r = FcdReader::from_reader(input, "p.xml.gz");
+        let mut steps = Vec::new();
+        let err = loop {
+            match r.next_timestep() {
+                Ok(Some(s)) => steps.push(s),
+                Ok(None) => break None,
+                Err(e) => break Some(e),
+            }
+        };
+        assert_eq!(&steps[..], &all[..steps.len()], "gzip cut at {cut}");
+        match err {
+            // Cut inside the gzip trailer: the XML itself is whole.
+            None => assert_eq!(steps.len(), all.len(), "gzip cut at {cut} ended early"),
+            Some(e) => assert!(e.is_truncated(), "gzip cut at {cut}: {e}"),
         }
     }
 }

@@ -50,6 +50,9 @@ pub enum FcdError {
     /// The input holds no XML element at all.
     #[error("{path}: the file is empty (no <fcd-export> element); expected a trace written by `sumo --fcd-output`")]
     Empty { path: PathBuf },
+    /// The input is text but not XML (it starts with `start`).
+    #[error("{path} is not XML (it starts with \"{start}\"); expected an FCD trace written by `sumo --fcd-output`")]
+    NotXml { path: PathBuf, start: String },
     /// Well-formed XML, but not an FCD trace.
     #[error("{path} is not an FCD trace: the root element is <{found}>, expected <fcd-export> (written by `sumo --fcd-output`)")]
     NotFcd { path: PathBuf, found: String },

@@ -229,6 +229,8 @@ pub struct FcdReader<R> {
     header: FcdHeader,
     complete_timesteps: u64,
     last_time: Option<f64>,
+    /// Markup before the root (XML declaration, comments) was read.
+    prolog_seen: bool,
 }
 
 impl FcdReader<Box<dyn BufRead>> {
@@ -267,6 +269,7 @@ impl<R: BufRead> FcdReader<R> {
             header: FcdHeader::default(),
             complete_timesteps: 0,
             last_time: None,
+            prolog_seen: false,
         }
     }
 
@@ -320,12 +323,26 @@ impl<R: BufRead> FcdReader<R> {
             buf.clear();
             let event = match self.reader.read_event_into(buf) {
                 Ok(e) => e,
-                Err(e) => return Err(self.xml_error(e)),
+                Err(e) => return Err(self.read_error(e)),
             };
             let (el, empty) = match event {
                 Event::Comment(text) if self.state == State::BeforeRoot => {
+                    self.prolog_seen = true;
                     read_header_comment(&String::from_utf8_lossy(&text), &mut self.header);
                     continue;
+                }
+                Event::Decl(_) | Event::PI(_) | Event::DocType(_) | Event::Comment(_)
+                    if self.state == State::BeforeRoot =>
+                {
+                    self.prolog_seen = true;
+                    continue;
+                }
+                // Text outside any element is not XML (a CSV, a log, a README...).
+                Event::Text(text) if self.state == State::BeforeRoot => {
+                    return Err(FcdError::NotXml {
+                        path: self.path.clone(),
+                        start: excerpt(&text),
+                    });
                 }
                 Event::Start(el) => (el, false),
                 Event::Empty(el) => (el, true),
@@ -343,7 +360,9 @@ impl<R: BufRead> FcdReader<R> {
                     continue;
                 }
                 Event::Eof => {
-                    if self.state == State::BeforeRoot {
+                    // A prolog (XML declaration, SUMO's header comment) and then nothing:
+                    // the file was cut before the root, it is not empty.
+                    if self.state == State::BeforeRoot && !self.prolog_seen {
                         return Err(FcdError::Empty {
                             path: self.path.clone(),
                         });
@@ -437,6 +456,25 @@ impl<R: BufRead> FcdReader<R> {
             at: self.here(byte),
             complete_timesteps: self.complete_timesteps,
             last_time: self.last_time,
+        }
+    }
+
+    /// An error of the XML reader, with a look at the input: `<!` as the last two bytes
+    /// (a trace cut just inside its header comment) is the only cut that quick-xml reports
+    /// as bad markup rather than as something unclosed.
+    fn read_error(&mut self, e: XmlError) -> FcdError {
+        if matches!(e, XmlError::Syntax(SyntaxError::InvalidBangMarkup)) && self.input_exhausted() {
+            return self.truncated(self.reader.error_position());
+        }
+        self.xml_error(e)
+    }
+
+    /// Whether every input byte has been consumed (a gzip stream cut short counts as
+    /// consumed: it can give no more).
+    fn input_exhausted(&mut self) -> bool {
+        match self.reader.get_mut().fill_buf() {
+            Ok(rest) => rest.is_empty(),
+            Err(e) => e.kind() == std::io::ErrorKind::UnexpectedEof,
         }
     }
 
@@ -623,6 +661,17 @@ impl<R: BufRead> Iterator for FcdReader<R> {
     }
 }
 
+/// The first characters of some text, for an error message.
+fn excerpt(bytes: &[u8]) -> String {
+    let text = String::from_utf8_lossy(bytes);
+    let line = text.trim().lines().next().unwrap_or("");
+    let mut out: String = line.chars().take(40).collect();
+    if out.len() < line.len() {
+        out.push_str("...");
+    }
+    out
+}
+
 /// Picks the run's facts out of SUMO's configuration comment.
 fn read_header_comment(text: &str, header: &mut FcdHeader) {
     if header.net_file.is_none() {
@@ -763,6 +812,18 @@ mod tests {
             Some(FcdError::NotFcd { .. })
         ));
         assert!(matches!(read_all("").1, Some(FcdError::Empty { .. })));
+        assert!(matches!(read_all(" \n\t ").1, Some(FcdError::Empty { .. })));
+        // Text that is not XML is called that, not "empty".
+        match read_all("time,id,x\n0,v0,1.5\n").1 {
+            Some(e @ FcdError::NotXml { .. }) => {
+                assert!(e.to_string().contains("not XML"), "{e}");
+                assert!(e.to_string().contains("time,id,x"), "{e}");
+            }
+            other => panic!("expected NotXml, got {other:?}"),
+        }
+        // A prolog and nothing more: cut before the root, not empty.
+        let prolog = &TRACE[..TRACE.find("<fcd-export>").unwrap()];
+        assert!(read_all(prolog).1.unwrap().is_truncated());
         assert!(matches!(
             read_all("<fcd-export><timestep time=\"1\"><vehicle x=\"1\"/></timestep></fcd-export>").1,
             Some(FcdError::Attribute { attribute, .. }) if attribute == "id"
