@@ -613,7 +613,8 @@ async fn a_bad_net_file_reports_sumos_stderr() {
 async fn several_clients_step_concurrently() {
     let sc = Scenario::new(200.0, 1, "");
     let (mut a, mut b) = tokio::join!(sc.launch(&[]), sc.launch(&[]));
-    assert_ne!(a.process().unwrap().port(), b.process().unwrap().port());
+    // Two SUMOs (each in a network namespace of its own, so their ports may even be equal).
+    assert_ne!(a.process().unwrap().pid(), b.process().unwrap().pid());
     let (ta, tb) = tokio::join!(twenty_steps(&mut a), twenty_steps(&mut b));
     assert!((ta - 2.0).abs() < 1e-9 && (tb - 2.0).abs() < 1e-9);
 }

@@ -5,7 +5,7 @@ use super::codec::{begin_message, finish_message, write_command, Decode};
 use super::connection::Connection;
 use super::constants::{cmd, SUPPORTED_API_VERSIONS};
 use super::error::TraciError;
-use super::launch::{LaunchOptions, SumoProcess};
+use super::launch::{Isolation, LaunchOptions, SumoProcess};
 use super::subscription::SubscriptionStore;
 use super::variable::Var;
 use std::net::SocketAddr;
@@ -239,14 +239,18 @@ async fn connect_with_retries(
                 format!("SUMO exited ({status}) before accepting a TraCI connection"),
             ));
         }
-        match TcpStream::connect(addr).await {
+        match sumo.connect().await {
             Ok(stream) => return Ok(stream),
             Err(e) => last_error = e.to_string(),
         }
         tokio::time::sleep(options.connect_interval).await;
     }
     let message = format!(
-        "no TraCI server on {addr} after {} attempts ({last_error})",
+        "no TraCI server on {addr}{} after {} attempts ({last_error})",
+        match sumo.isolation() {
+            Isolation::PrivateNetwork => " (in SUMO's private network)",
+            Isolation::HostNetwork { .. } => "",
+        },
         options.connect_attempts
     );
     Err(launch_error(sumo, message))

@@ -1,18 +1,23 @@
-//! Starting SUMO as a child process with a TraCI server on a free loopback port.
+//! Starting SUMO as a child process with a TraCI server on a free port, in a private network
+//! namespace where the kernel allows one ([`super::netns`]).
 //!
 //! The child is killed (and reaped) when its [`SumoProcess`] is dropped, so a panicking or
 //! finished caller never leaves SUMO running. SUMO's stderr is kept (the last lines) because
 //! its error messages explain most failures: a bad net file, a bad option, a crash.
 
 use super::error::TraciError;
+use super::netns;
 use std::collections::VecDeque;
 use std::ffi::OsString;
 use std::io::{BufRead, BufReader};
 use std::net::{Ipv4Addr, SocketAddr, TcpListener};
+use std::os::fd::OwnedFd;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex, OnceLock};
 use std::time::Duration;
+use tokio::net::TcpStream;
 
 /// Environment variable naming the SUMO binary (overridden by [`LaunchOptions::binary`]).
 pub const SUMO_BINARY_ENV: &str = "SUMO_BINARY";
@@ -150,6 +155,56 @@ impl StderrTail {
     }
 }
 
+/// Where SUMO's TraCI port can be reached from (see [`super::netns`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Isolation {
+    /// SUMO runs in a private network namespace: its port is on a loopback of its own,
+    /// reached only through the socket the launcher holds.
+    PrivateNetwork,
+    /// SUMO runs on this host's network: while it waits for our connection, its port is
+    /// open on every interface. `reason` says why it is not isolated.
+    HostNetwork { reason: String },
+}
+
+/// Set once the kernel refused a private network: later launches skip the attempt.
+static NETNS_UNAVAILABLE: OnceLock<String> = OnceLock::new();
+static WARNED_DISPLAY: AtomicBool = AtomicBool::new(false);
+
+/// Why this launch cannot use a private network, if it cannot.
+fn host_network_reason(options: &LaunchOptions) -> Option<String> {
+    if netns::disabled_by_env() {
+        return Some(format!("{} turns it off", netns::NETNS_ENV));
+    }
+    if let Some(reason) = NETNS_UNAVAILABLE.get() {
+        return Some(reason.clone());
+    }
+    if options.gui {
+        // sumo-gui must reach its X server: a local display (":1") is a Unix socket, which
+        // works from any network namespace; "host:1" goes over TCP and would not.
+        let display = options
+            .env
+            .iter()
+            .rev()
+            .find(|(k, _)| k == "DISPLAY")
+            .map(|(_, v)| v.clone())
+            .or_else(|| std::env::var_os("DISPLAY"))
+            .unwrap_or_default();
+        let shown = display.to_string_lossy();
+        let host = shown.split(':').next().unwrap_or("");
+        if !host.is_empty() && host != "unix" {
+            if !WARNED_DISPLAY.swap(true, Ordering::Relaxed) {
+                tracing::warn!(
+                    "sumo-gui's TraCI port is open on every interface until we connect: its \
+                     DISPLAY {shown} is on the network, out of reach of a private network \
+                     namespace"
+                );
+            }
+            return Some(format!("DISPLAY {shown} is reached over the network"));
+        }
+    }
+    None
+}
+
 /// A running SUMO child with a TraCI server. Killed and reaped on drop.
 #[derive(Debug)]
 pub struct SumoProcess {
@@ -157,10 +212,15 @@ pub struct SumoProcess {
     binary: String,
     port: u16,
     stderr: Arc<StderrTail>,
+    isolation: Isolation,
+    /// The unconnected socket inside SUMO's private network (taken by [`Self::connect`]).
+    private_socket: Option<OwnedFd>,
 }
 
 impl SumoProcess {
-    /// Starts SUMO with `--remote-port` on a free loopback port. Does not connect.
+    /// Starts SUMO with `--remote-port`, in a private network namespace where the kernel
+    /// allows one (see [`super::netns`]; else on a free loopback port of this host, with a
+    /// one-line warning). Does not connect: [`SumoProcess::connect`] does.
     pub fn spawn(options: &LaunchOptions) -> Result<SumoProcess, TraciError> {
         let binary = find_binary(&options.resolved_binary())?;
         let binary_name = binary.display().to_string();
@@ -170,27 +230,77 @@ impl SumoProcess {
             stderr_tail: String::new(),
         };
         let port = free_loopback_port().map_err(|e| launch_error(format!("no free port: {e}")))?;
-        let mut command = Command::new(&binary);
-        command
-            .envs(options.env.iter().map(|(k, v)| (k, v)))
-            .args(&options.args)
-            .arg("--remote-port")
-            .arg(port.to_string());
-        if options.gui {
-            // SUMO refuses an option given twice: add only what the caller did not.
-            for flag in ["--start", "--quit-on-end"] {
-                if !options.args.iter().any(|a| a == flag) {
-                    command.arg(flag);
+        let command = || {
+            let mut command = Command::new(&binary);
+            command
+                .envs(options.env.iter().map(|(k, v)| (k, v)))
+                .args(&options.args)
+                .arg("--remote-port")
+                .arg(port.to_string());
+            if options.gui {
+                // SUMO refuses an option given twice: add only what the caller did not.
+                for flag in ["--start", "--quit-on-end"] {
+                    if !options.args.iter().any(|a| a == flag) {
+                        command.arg(flag);
+                    }
+                }
+            }
+            command
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped());
+            command
+        };
+        let spawn_failed = |e: std::io::Error| launch_error(format!("spawn failed: {e}"));
+        let isolation;
+        let mut private_socket = None;
+        let mut child = None;
+        match host_network_reason(options) {
+            Some(reason) => isolation = Isolation::HostNetwork { reason },
+            None => {
+                let network = netns::PrivateNetwork::prepare()
+                    .map_err(|e| launch_error(format!("socket pair: {e}")))?;
+                let mut private = command();
+                network.install(&mut private);
+                let spawned = private.spawn();
+                match (spawned, network.receive()) {
+                    (Ok(c), netns::Received::Socket(socket)) => {
+                        child = Some(c);
+                        private_socket = Some(socket);
+                        isolation = Isolation::PrivateNetwork;
+                    }
+                    (Err(_), netns::Received::Failed(failure)) => {
+                        let reason = format!("no private network namespace ({failure})");
+                        if NETNS_UNAVAILABLE.set(reason.clone()).is_ok() {
+                            tracing::warn!(
+                                "SUMO's TraCI port is open on every interface until we \
+                                 connect: {reason}; see docs/reliability.md"
+                            );
+                        }
+                        isolation = Isolation::HostNetwork { reason };
+                    }
+                    (Err(e), _) => return Err(spawn_failed(e)),
+                    // Cannot happen (the child runs SUMO only after sending its socket),
+                    // but a SUMO we cannot reach must not be left running.
+                    (Ok(mut c), other) => {
+                        let _ = c.kill();
+                        let _ = c.wait();
+                        let why = match other {
+                            netns::Received::Failed(f) => f.to_string(),
+                            netns::Received::Nothing(e) => e.to_string(),
+                            netns::Received::Socket(_) => String::new(),
+                        };
+                        return Err(launch_error(format!(
+                            "started, but its private network socket did not arrive ({why})"
+                        )));
+                    }
                 }
             }
         }
-        command
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped());
-        let mut child = command
-            .spawn()
-            .map_err(|e| launch_error(format!("spawn failed: {e}")))?;
+        let mut child = match child {
+            Some(c) => c,
+            None => command().spawn().map_err(spawn_failed)?,
+        };
         let stderr = Arc::new(StderrTail::default());
         if let Some(pipe) = child.stderr.take() {
             let tail = Arc::clone(&stderr);
@@ -215,14 +325,44 @@ impl SumoProcess {
             binary: binary_name,
             port,
             stderr,
+            isolation,
+            private_socket,
         })
     }
 
-    /// The TraCI port SUMO listens on.
+    /// One attempt to connect to SUMO's TraCI server (through its private network if it has
+    /// one). A refused attempt (SUMO still loading) may be repeated.
+    pub async fn connect(&mut self) -> std::io::Result<TcpStream> {
+        match self.isolation {
+            Isolation::HostNetwork { .. } => TcpStream::connect(self.addr()).await,
+            Isolation::PrivateNetwork => {
+                let socket = self.private_socket.take().ok_or_else(|| {
+                    std::io::Error::new(
+                        std::io::ErrorKind::AlreadyExists,
+                        "already connected to this SUMO",
+                    )
+                })?;
+                if let Err(e) = netns::connect(&socket, self.port) {
+                    self.private_socket = Some(socket);
+                    return Err(e);
+                }
+                let stream = std::net::TcpStream::from(socket);
+                stream.set_nonblocking(true)?;
+                TcpStream::from_std(stream)
+            }
+        }
+    }
+
+    /// Where SUMO's port can be reached from.
+    pub fn isolation(&self) -> &Isolation {
+        &self.isolation
+    }
+    /// The TraCI port SUMO listens on (inside its private network, if it has one).
     pub fn port(&self) -> u16 {
         self.port
     }
-    /// The loopback address of SUMO's TraCI server.
+    /// The loopback address of SUMO's TraCI server; with [`Isolation::PrivateNetwork`] that
+    /// loopback is SUMO's own, so use [`SumoProcess::connect`].
     pub fn addr(&self) -> SocketAddr {
         SocketAddr::from((Ipv4Addr::LOCALHOST, self.port))
     }
