@@ -385,7 +385,16 @@ fn replay_in_sumo_gui_records_coloured_screenshots() {
     let mut poor = Vec::new();
     for p in &pngs {
         let img = image::open(p).unwrap().to_rgba8();
-        assert!(img.width() > 100 && img.height() > 100);
+        // Every frame has the window's size, the first included (it was 1x1 in about one
+        // run in ten while the screenshots took the view's size before sumo-gui's first
+        // layout).
+        assert_eq!(
+            (img.width(), img.height()),
+            (900, 700),
+            "{} of {} frames",
+            p.display(),
+            pngs.len()
+        );
         let colours: BTreeSet<[u8; 3]> = img.pixels().map(|p| [p[0], p[1], p[2]]).collect();
         // sumo-gui draws flat colours (no anti-aliasing under Xvfb): background, road and
         // markings, car bodies, windows, lights (4 to 7 here); a blank frame has 1, the

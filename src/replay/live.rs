@@ -138,6 +138,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         tracking: false,
         tracked_seen: false,
         frames: Vec::new(),
+        screenshot_size: (w.min(i32::MAX as u32) as i32, h.min(i32::MAX as u32) as i32),
         progress: Progress::new("replay"),
         episode: 0,
         seed: 0,
@@ -177,6 +178,8 @@ struct LiveObserver {
     tracking: bool,
     tracked_seen: bool,
     frames: Vec<PathBuf>,
+    /// Width and height of every screenshot (the window size).
+    screenshot_size: (i32, i32),
     progress: Progress,
     episode: u64,
     seed: u64,
@@ -235,11 +238,14 @@ impl EpisodeObserver<SumoEnv> for LiveObserver {
         }
         if let Some(dir) = &self.record {
             let path = dir.join(format!("frame-{:06}.png", self.frames.len()));
+            // The window's size, not the view's current one (-1): the first step can come
+            // before sumo-gui has laid out its window, and then the view is 1x1 pixels.
+            let (width, height) = self.screenshot_size;
             env.queue_command(StepCommand::Screenshot {
                 view: DEFAULT_VIEW.to_string(),
                 path: path.display().to_string(),
-                width: -1,
-                height: -1,
+                width,
+                height,
             });
             self.frames.push(path);
         }
