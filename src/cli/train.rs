@@ -139,18 +139,33 @@ fn start(args: &TrainArgs) -> anyhow::Result<TrainSession<factory::AnyEnv>> {
         None => default_run_dir(&config),
     };
     let dir = RunDir::create(&out)?;
-    Ok(TrainSession::start(dir, config, envs)?)
+    let lock = dir.lock()?;
+    if dir.is_unfinished() {
+        eprintln!(
+            "note: {} holds a run that stopped before its first checkpoint; starting it over",
+            out.display()
+        );
+    }
+    Ok(TrainSession::start_locked(dir, lock, config, envs)?)
 }
 
 fn resume(run: &Path, steps: Option<u64>) -> anyhow::Result<TrainSession<factory::AnyEnv>> {
     let dir = RunDir::open(run)?;
+    let lock = dir.lock()?;
     let mut config = dir.read_config()?;
-    dir.require_last_checkpoint()?;
+    if dir.is_unfinished() {
+        eprintln!(
+            "note: {} stopped before its first checkpoint; nothing to resume, starting it over",
+            run.display()
+        );
+    } else {
+        dir.require_last_checkpoint()?;
+    }
     if let Some(steps) = steps {
         config.run.steps = steps;
     }
     let envs = build_envs(&config.env_spec(), config.run.envs)?;
-    Ok(TrainSession::resume(dir, config, envs)?)
+    Ok(TrainSession::resume_locked(dir, lock, config, envs)?)
 }
 
 fn default_run_dir(config: &RunConfig) -> PathBuf {

@@ -7,6 +7,7 @@
 //! ```text
 //! RUN/config.toml                resolved config (run + env + learn), written atomically
 //! RUN/progress.csv               one row per iteration, flushed after each
+//! RUN/train.lock                 locked by the running trainer, which wrote its pid in it
 //! RUN/learning_curve.png         success rate and mean reward vs env steps (atomic)
 //! RUN/checkpoints/last.ckpt      the latest checkpoint (atomic)
 //! RUN/checkpoints/iter-NNNNNN.ckpt  every `run.checkpoint_every` iterations
@@ -47,10 +48,16 @@ pub enum RunError {
     #[error("config {origin}: {message}")]
     ConfigParse { origin: String, message: String },
     #[error(
-        "run folder {0} already holds a run (config.toml or progress.csv); use --resume {0} to \
-         continue it or choose another --out"
+        "run folder {0} already holds a run with checkpoints; use --resume {0} to continue it \
+         or choose another --out"
     )]
     RunExists(PathBuf),
+    /// Another trainer holds the folder's lock file.
+    #[error(
+        "run folder {path} is in use by another trainer ({holder}); wait for it to finish, \
+         stop it, or choose another folder"
+    )]
+    Locked { path: PathBuf, holder: String },
     #[error("run folder {0} does not exist")]
     RunMissing(PathBuf),
     #[error("{path} is not a run folder: {what} is missing")]
@@ -255,14 +262,16 @@ pub struct RunDir {
 }
 
 impl RunDir {
-    /// Creates a new run folder (and its parents). Fails if it already holds a run, or
-    /// if it cannot be written (tested by writing `config.toml` later, see
-    /// [`RunDir::write_config`]).
+    /// Creates a run folder (and its parents) for a new run. Fails if it already holds a
+    /// run with a checkpoint; a run that stopped before its first checkpoint (only
+    /// `config.toml` and `progress.csv`, see [`RunDir::is_unfinished`]) is started over by
+    /// [`TrainSession::start`]. An unwritable folder fails here or at
+    /// [`RunDir::write_config`].
     pub fn create(root: &Path) -> Result<Self, RunError> {
         let dir = Self {
             root: root.to_path_buf(),
         };
-        if dir.config_path().exists() || dir.progress_path().exists() {
+        if dir.has_checkpoints() {
             return Err(RunError::RunExists(root.to_path_buf()));
         }
         std::fs::create_dir_all(dir.checkpoints_dir()).map_err(|source| RunError::Write {
@@ -270,6 +279,62 @@ impl RunDir {
             source,
         })?;
         Ok(dir)
+    }
+
+    /// Whether any checkpoint (`last.ckpt` or a numbered one) is in the folder.
+    pub fn has_checkpoints(&self) -> bool {
+        self.last_checkpoint_path().is_file() || !self.numbered_checkpoints().is_empty()
+    }
+
+    /// Whether the folder holds a run that stopped before its first checkpoint (SUMO
+    /// rejected the net, the trainer was killed, the disk was full): `config.toml` or
+    /// `progress.csv`, but no checkpoint. Nothing in it can be resumed; training it starts
+    /// it over.
+    pub fn is_unfinished(&self) -> bool {
+        (self.config_path().is_file() || self.progress_path().is_file()) && !self.has_checkpoints()
+    }
+
+    /// `RUN/train.lock`: held (flock) by the trainer of this folder, with its pid inside.
+    pub fn lock_path(&self) -> PathBuf {
+        self.root.join("train.lock")
+    }
+
+    /// Takes the folder's lock, or fails naming the trainer that holds it. The kernel
+    /// releases it when the holder exits, however it exits (kill -9 included), so a lock
+    /// is never stale.
+    pub fn lock(&self) -> Result<RunLock, RunError> {
+        let path = self.lock_path();
+        let write_err = |source| RunError::Write {
+            path: path.clone(),
+            source,
+        };
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(write_err)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                let holder = match pid.trim() {
+                    "" => "its pid is not written yet".to_string(),
+                    pid => format!("pid {pid}"),
+                };
+                return Err(RunError::Locked {
+                    path: self.root.clone(),
+                    holder,
+                });
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(write_err(e)),
+        }
+        file.set_len(0)
+            .and_then(|_| writeln!(file, "{}", std::process::id()))
+            .and_then(|_| file.flush())
+            .map_err(write_err)?;
+        Ok(RunLock { file })
     }
 
     /// Opens an existing run folder (it must hold `config.toml`).
@@ -372,6 +437,20 @@ impl RunDir {
     }
 }
 
+/// A run folder's lock (see [`RunDir::lock`]); dropping it empties the file and releases it.
+#[derive(Debug)]
+pub struct RunLock {
+    file: std::fs::File,
+}
+
+impl Drop for RunLock {
+    fn drop(&mut self) {
+        // Still locked here: no other trainer can have written its pid yet.
+        let _ = self.file.set_len(0);
+        let _ = self.file.unlock();
+    }
+}
+
 /// Parses one `progress.csv` line written by [`ProgressRow::csv_line`].
 pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
     let f: Vec<&str> = line.trim().split(',').collect();
@@ -414,21 +493,32 @@ impl ProgressWriter {
 
     /// Continues a `progress.csv` at a checkpoint of `iteration`: rows after it (written
     /// after the checkpoint by a run that was then interrupted) are dropped, so the file
-    /// matches the resumed state. The file is rewritten atomically first.
+    /// matches the resumed state. So is a torn last line (the trainer was killed or the
+    /// disk filled up while appending it): a row is appended before its iteration's
+    /// checkpoint is written, so a torn row is always past the checkpoint. A bad line
+    /// anywhere else is an error. The file is rewritten atomically first.
     pub fn resume(path: &Path, iteration: u64) -> Result<Self, RunError> {
         let text = std::fs::read_to_string(path).map_err(|e| RunError::Read {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
+        let lines: Vec<(usize, &str)> = text
+            .lines()
+            .enumerate()
+            .skip(1)
+            .filter(|(_, l)| !l.trim().is_empty())
+            .collect();
         let mut rows = Vec::new();
-        for (n, line) in text.lines().enumerate().skip(1) {
-            if line.trim().is_empty() {
-                continue;
-            }
-            let row = parse_progress_line(line).ok_or_else(|| RunError::Read {
-                path: path.to_path_buf(),
-                reason: format!("line {} is not a progress row", n + 1),
-            })?;
+        for (k, &(n, line)) in lines.iter().enumerate() {
+            let Some(row) = parse_progress_line(line) else {
+                if k + 1 == lines.len() {
+                    break;
+                }
+                return Err(RunError::Read {
+                    path: path.to_path_buf(),
+                    reason: format!("line {} is not a progress row", n + 1),
+                });
+            };
             if row.iteration <= iteration {
                 rows.push(row);
             }
@@ -484,13 +574,48 @@ pub struct TrainSession<E: ParallelEnv> {
     pub dir: RunDir,
     pub config: RunConfig,
     progress: ProgressWriter,
+    /// Held while the session lives: one trainer per folder.
+    _lock: RunLock,
 }
 
 impl<E: ParallelEnv + Send> TrainSession<E> {
-    /// Starts a new run in `dir` (which [`RunDir::create`] made): writes `config.toml`
-    /// and the `progress.csv` header before any training, so an unwritable folder fails
-    /// at once.
+    /// Starts a new run in `dir` (which [`RunDir::create`] made), under the folder's lock:
+    /// writes `config.toml` and the `progress.csv` header before any training, so an
+    /// unwritable folder fails at once. A run there that stopped before its first
+    /// checkpoint is replaced (its stale learning curve removed).
     pub fn start(dir: RunDir, config: RunConfig, envs: Vec<E>) -> Result<Self, RunError> {
+        let lock = dir.lock()?;
+        Self::start_locked(dir, lock, config, envs)
+    }
+
+    /// [`TrainSession::start`] with the folder's lock already taken (by [`RunDir::lock`]),
+    /// e.g. to say what the folder holds before building the envs.
+    pub fn start_locked(
+        dir: RunDir,
+        lock: RunLock,
+        config: RunConfig,
+        envs: Vec<E>,
+    ) -> Result<Self, RunError> {
+        // Checked again under the lock: another trainer may have checkpointed meanwhile.
+        if dir.has_checkpoints() {
+            return Err(RunError::RunExists(dir.root.clone()));
+        }
+        Self::start_over(dir, lock, config, envs)
+    }
+
+    fn start_over(
+        dir: RunDir,
+        lock: RunLock,
+        config: RunConfig,
+        envs: Vec<E>,
+    ) -> Result<Self, RunError> {
+        let curve = dir.curve_path();
+        if curve.is_file() {
+            std::fs::remove_file(&curve).map_err(|source| RunError::Write {
+                path: curve.clone(),
+                source,
+            })?;
+        }
         dir.write_config(&config)?;
         let progress = ProgressWriter::create(&dir.progress_path())?;
         let trainer = Trainer::with_envs(envs, config.learn.clone())?;
@@ -499,12 +624,29 @@ impl<E: ParallelEnv + Send> TrainSession<E> {
             dir,
             config,
             progress,
+            _lock: lock,
         })
     }
 
-    /// Resumes a run from `checkpoints/last.ckpt`. `config` is the run's config (possibly
-    /// with a raised `run.steps`); the learner config comes from the checkpoint.
+    /// Resumes a run from `checkpoints/last.ckpt`, under the folder's lock. `config` is the
+    /// run's config (possibly with a raised `run.steps`); the learner config comes from the
+    /// checkpoint. A run that stopped before its first checkpoint
+    /// ([`RunDir::is_unfinished`]) has nothing to resume: it starts over with `config`.
     pub fn resume(dir: RunDir, config: RunConfig, envs: Vec<E>) -> Result<Self, RunError> {
+        let lock = dir.lock()?;
+        Self::resume_locked(dir, lock, config, envs)
+    }
+
+    /// [`TrainSession::resume`] with the folder's lock already taken.
+    pub fn resume_locked(
+        dir: RunDir,
+        lock: RunLock,
+        config: RunConfig,
+        envs: Vec<E>,
+    ) -> Result<Self, RunError> {
+        if dir.is_unfinished() {
+            return Self::start_over(dir, lock, config, envs);
+        }
         let ckpt = dir.require_last_checkpoint()?;
         let trainer = Trainer::resume_with_envs(envs, &ckpt)?;
         let progress = ProgressWriter::resume(&dir.progress_path(), trainer.iteration())?;
@@ -514,6 +656,7 @@ impl<E: ParallelEnv + Send> TrainSession<E> {
             dir,
             config,
             progress,
+            _lock: lock,
         })
     }
 
