@@ -1,10 +1,25 @@
 //! Checkpoints: weights, optimiser moments, config, counters and RNG state in one file,
-//! written atomically.
+//! written atomically and checksummed.
 //!
-//! Layout: the magic line `TRACO-SUMO-CKPT\n`, a little-endian `u64` length, that many
-//! bytes of JSON [`CheckpointMeta`], then libtorch's named-tensor stream
-//! (`var.<variable>` for weights, `opt.<optimiser>.<variable>.{m,v}` and
-//! `opt.<optimiser>.steps` for Adam).
+//! Layout (format 2):
+//!
+//! ```text
+//! "TRACO-SUMO-CKPT2"           16-byte magic
+//! u64 LE  file length          the whole file, so a cut file says how much is missing
+//! u64 LE  meta length
+//! meta                         JSON CheckpointMeta
+//! tensors                      libtorch's named-tensor stream (`var.<variable>` for weights,
+//!                              `opt.<optimiser>.<variable>.{m,v}`, `opt.<optimiser>.steps`)
+//! u32 LE  CRC-32 per 64 KiB block of everything above, in order
+//! u32 LE  number of blocks
+//! u32 LE  CRC-32 of the header's 32 bytes, the block CRCs and the block count
+//! ```
+//!
+//! [`load`] checks the length and every block before it hands a byte to serde or libtorch,
+//! so a cut or damaged file is one line naming the file and the damage ("truncated: 1048576
+//! of 2013377 bytes", "damaged: bytes 98304-163839 do not match their checksum"), never a
+//! config error from flipped bits, never libtorch's C++ backtrace. Format 1 (magic
+//! `TRACO-SUMO-CKPT\n`, no length, no checksums) still loads.
 //!
 //! Atomic write: the bytes go to a temporary file in the same folder (`.<name>.tmp`),
 //! which is fsynced and then renamed over the target, and the folder is fsynced. A full
@@ -22,9 +37,15 @@ use tch::Tensor;
 use super::collector::CollectorCounters;
 use super::{LearnConfig, LearnError, Learner};
 
-const MAGIC: &[u8] = b"TRACO-SUMO-CKPT\n";
-/// Version of the checkpoint layout.
-pub const FORMAT_VERSION: u32 = 1;
+/// Format 1: no file length, no checksums.
+const MAGIC_V1: &[u8] = b"TRACO-SUMO-CKPT\n";
+const MAGIC: &[u8; 16] = b"TRACO-SUMO-CKPT2";
+/// Magic, file length, meta length.
+const HEADER_LEN: usize = 32;
+/// Bytes per checksummed block.
+const BLOCK: usize = 64 * 1024;
+/// Version of the checkpoint layout (the module doc's format 2).
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The RNG position, enough to continue the exact random stream.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -105,15 +126,37 @@ fn named_tensors(learner: &dyn Learner) -> Vec<(String, Tensor)> {
     out
 }
 
-/// Serialises a checkpoint into bytes.
+/// Serialises a checkpoint into bytes (format 2, see the module doc).
 pub fn encode(learner: &dyn Learner, meta: &CheckpointMeta) -> Result<Vec<u8>, LearnError> {
     let json = serde_json::to_vec(meta).expect("checkpoint meta serialises");
-    let mut bytes = Vec::new();
+    let mut tensors = Vec::new();
+    Tensor::save_multi_to_stream(&named_tensors(learner), &mut tensors)?;
+    let body_len = HEADER_LEN + json.len() + tensors.len();
+    let blocks = body_len.div_ceil(BLOCK);
+    let file_len = body_len + 4 * blocks + 8;
+    let mut bytes = Vec::with_capacity(file_len);
     bytes.extend_from_slice(MAGIC);
+    bytes.extend_from_slice(&(file_len as u64).to_le_bytes());
     bytes.extend_from_slice(&(json.len() as u64).to_le_bytes());
     bytes.extend_from_slice(&json);
-    Tensor::save_multi_to_stream(&named_tensors(learner), &mut bytes)?;
+    bytes.extend_from_slice(&tensors);
+    let mut footer = Vec::with_capacity(4 * blocks + 4);
+    for block in bytes.chunks(BLOCK) {
+        footer.extend_from_slice(&crc32fast::hash(block).to_le_bytes());
+    }
+    footer.extend_from_slice(&(blocks as u32).to_le_bytes());
+    let footer_crc = footer_checksum(&bytes[..HEADER_LEN], &footer);
+    bytes.extend_from_slice(&footer);
+    bytes.extend_from_slice(&footer_crc.to_le_bytes());
+    debug_assert_eq!(bytes.len(), file_len);
     Ok(bytes)
+}
+
+fn footer_checksum(header: &[u8], footer: &[u8]) -> u32 {
+    let mut h = crc32fast::Hasher::new();
+    h.update(header);
+    h.update(footer);
+    h.finalize()
 }
 
 /// Writes a checkpoint atomically to `path` (see the module doc).
@@ -160,41 +203,131 @@ pub struct LoadedCheckpoint {
     pub tensors: HashMap<String, Tensor>,
 }
 
-/// Reads and checks a checkpoint file.
+/// Reads and checks a checkpoint file: any damage or cut is a [`LearnError::CheckpointRead`]
+/// naming the file and what is wrong, in one line.
 pub fn load(path: &Path) -> Result<LoadedCheckpoint, LearnError> {
     let fail = |reason: String| LearnError::CheckpointRead {
         path: path.to_path_buf(),
         reason,
     };
     let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+    if bytes.starts_with(MAGIC_V1) {
+        return decode_body(&bytes[MAGIC_V1.len()..], &[1]).map_err(fail);
+    }
+    let body = verified_body(&bytes).map_err(fail)?;
+    decode_body(&body[MAGIC.len() + 8..], &[FORMAT_VERSION]).map_err(fail)
+}
+
+/// The header and payload of a format-2 file, once its length and checksums are right.
+fn verified_body(bytes: &[u8]) -> Result<&[u8], String> {
     if !bytes.starts_with(MAGIC) {
-        return Err(fail("not a traco-sumo checkpoint (bad magic)".into()));
+        let what = if MAGIC.starts_with(&bytes[..bytes.len().min(MAGIC.len())]) {
+            format!("truncated: {} bytes, not even a header", bytes.len())
+        } else {
+            "not a traco-sumo checkpoint (bad magic)".to_string()
+        };
+        return Err(what);
     }
-    let rest = &bytes[MAGIC.len()..];
+    if bytes.len() < HEADER_LEN {
+        return Err(format!(
+            "truncated: {} bytes, not even a header",
+            bytes.len()
+        ));
+    }
+    let file_len = u64::from_le_bytes(bytes[16..24].try_into().expect("8 bytes"));
+    if bytes.len() as u64 != file_len {
+        return Err(if (bytes.len() as u64) < file_len {
+            format!("truncated: {} of {file_len} bytes", bytes.len())
+        } else {
+            format!(
+                "{} bytes where {file_len} were written (data appended, or the header is damaged)",
+                bytes.len()
+            )
+        });
+    }
+    let damaged_table = || "damaged: its checksum table does not match".to_string();
+    if bytes.len() < HEADER_LEN + 8 {
+        return Err(damaged_table());
+    }
+    let n = bytes.len();
+    let blocks = u32::from_le_bytes(bytes[n - 8..n - 4].try_into().expect("4 bytes")) as usize;
+    let stored_crc = u32::from_le_bytes(bytes[n - 4..].try_into().expect("4 bytes"));
+    let footer_len = blocks
+        .checked_mul(4)
+        .and_then(|b| b.checked_add(8))
+        .filter(|&f| f <= n - HEADER_LEN)
+        .ok_or_else(damaged_table)?;
+    let body_len = n - footer_len;
+    let footer = &bytes[body_len..n - 4];
+    if body_len.div_ceil(BLOCK) != blocks
+        || footer_checksum(&bytes[..HEADER_LEN], footer) != stored_crc
+    {
+        return Err(damaged_table());
+    }
+    let body = &bytes[..body_len];
+    let mut bad: Vec<(usize, usize)> = Vec::new();
+    for (i, block) in body.chunks(BLOCK).enumerate() {
+        let stored = u32::from_le_bytes(footer[4 * i..4 * i + 4].try_into().expect("4 bytes"));
+        if crc32fast::hash(block) != stored {
+            let (start, end) = (i * BLOCK, i * BLOCK + block.len() - 1);
+            match bad.last_mut() {
+                Some(last) if last.1 + 1 == start => last.1 = end,
+                _ => bad.push((start, end)),
+            }
+        }
+    }
+    if !bad.is_empty() {
+        let shown: Vec<String> = bad
+            .iter()
+            .take(3)
+            .map(|(a, b)| format!("{a}-{b}"))
+            .collect();
+        let more = if bad.len() > 3 {
+            format!(" and {} more ranges", bad.len() - 3)
+        } else {
+            String::new()
+        };
+        return Err(format!(
+            "damaged: bytes {}{more} do not match their checksum (the file changed after it was \
+             written)",
+            shown.join(", ")
+        ));
+    }
+    Ok(body)
+}
+
+/// Meta length, meta and tensors (after the magic and, in format 2, the file length).
+fn decode_body(rest: &[u8], versions: &[u32]) -> Result<LoadedCheckpoint, String> {
     if rest.len() < 8 {
-        return Err(fail("truncated header".into()));
+        return Err("truncated header".into());
     }
-    let len = u64::from_le_bytes(rest[..8].try_into().expect("8 bytes")) as usize;
+    let len = u64::from_le_bytes(rest[..8].try_into().expect("8 bytes"));
     let rest = &rest[8..];
-    if rest.len() < len {
-        return Err(fail(format!(
+    if (rest.len() as u64) < len {
+        return Err(format!(
             "truncated: meta says {len} bytes, {} left",
             rest.len()
-        )));
+        ));
     }
+    let len = len as usize;
     let meta: CheckpointMeta =
-        serde_json::from_slice(&rest[..len]).map_err(|e| fail(format!("meta: {e}")))?;
-    if meta.format_version != FORMAT_VERSION {
-        return Err(fail(format!(
-            "format version {} (this build reads {FORMAT_VERSION})",
+        serde_json::from_slice(&rest[..len]).map_err(|e| format!("meta: {e}"))?;
+    if !versions.contains(&meta.format_version) {
+        return Err(format!(
+            "format version {} (this build reads {versions:?} here)",
             meta.format_version
-        )));
+        ));
     }
     let tensors = Tensor::load_multi_from_stream(std::io::Cursor::new(&rest[len..]))
-        .map_err(|e| fail(format!("tensors: {e}")))?
+        .map_err(|e| format!("tensors: {}", first_line(&e.to_string())))?
         .into_iter()
         .collect();
     Ok(LoadedCheckpoint { meta, tensors })
+}
+
+/// libtorch's messages carry a C++ backtrace after their first line.
+pub(crate) fn first_line(message: &str) -> &str {
+    message.lines().next().unwrap_or("").trim_end()
 }
 
 /// Copies a checkpoint's weights and optimiser state into a learner built from the same

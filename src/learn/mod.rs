@@ -62,7 +62,7 @@ pub enum LearnError {
     #[error("cannot parse learner config: {0}")]
     ConfigParse(#[from] toml::de::Error),
     /// A libtorch operation failed (shape mismatch, missing variable, ...).
-    #[error("libtorch error: {0}")]
+    #[error("libtorch error: {}", checkpoint::first_line(&.0.to_string()))]
     Torch(#[from] tch::TchError),
     /// The environment broke the contract the learner relies on.
     #[error("environment contract violated: {0}")]
