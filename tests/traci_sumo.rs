@@ -563,6 +563,41 @@ async fn sumo_killed_mid_run_is_a_connection_lost_error_quickly() {
     assert!(c.simulation_time().await.unwrap_err().is_connection_lost());
 }
 
+/// SUMO echoes every rejected command on its stderr ("Answered with error to command ...");
+/// after a kill -9 that is noise, not the cause: the error names the signal, in one line.
+#[tokio::test]
+async fn a_sumo_killed_by_a_signal_is_named_so_without_its_stderr() {
+    let sc = Scenario::new(200.0, 1, "");
+    let mut c = sc.launch(&[]).await;
+    for i in 0..20 {
+        let err = c
+            .get(vehicle::SPEED, &format!("ghost{i}"))
+            .await
+            .unwrap_err();
+        assert!(err.is_command_failed(), "{err}");
+    }
+    let pid = c.process().unwrap().pid();
+    std::process::Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .unwrap();
+    let err = c.simulation_step().await.unwrap_err();
+    let text = err.to_string();
+    assert!(err.is_connection_lost(), "{text}");
+    assert!(
+        text.contains("SUMO was killed by signal 9 (SIGKILL)"),
+        "{text}"
+    );
+    assert_eq!(text.lines().count(), 1, "{text}");
+    // The next call says it failed earlier, once, without SUMO's stderr again.
+    let again = c.simulation_time().await.unwrap_err().to_string();
+    assert!(
+        again.contains("failed earlier") && again.contains("SIGKILL"),
+        "{again}"
+    );
+    assert_eq!(again.lines().count(), 1, "{again}");
+}
+
 #[tokio::test]
 async fn a_hung_sumo_times_out() {
     let sc = Scenario::new(200.0, 1, "");

@@ -225,9 +225,8 @@ fn find_net(
     trace: &Path,
 ) -> anyhow::Result<Option<Network>> {
     if let Some(path) = given {
-        return Network::read(path)
-            .map(Some)
-            .with_context(|| format!("reading the network {}", path.display()));
+        // The error names the network already.
+        return Ok(Some(Network::read(path)?));
     }
     let Some(name) = from_header else {
         return Ok(None);

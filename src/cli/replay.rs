@@ -54,7 +54,8 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 pub fn run(args: ReplayArgs) -> anyhow::Result<()> {
-    if std::env::var_os("DISPLAY").is_none() {
+    // `DISPLAY=` (set but empty) names no display either.
+    if std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty()) {
         anyhow::bail!(
             "sumo-gui needs an X display and DISPLAY is not set; run under `xvfb-run -a` for a headless replay"
         );

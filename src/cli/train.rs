@@ -26,17 +26,29 @@ pub struct ConfigArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Environment steps to train for (overrides run.steps).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<u64>)]
     pub steps: Option<u64>,
     /// Seed (overrides learn.seed).
     #[arg(long)]
     pub seed: Option<u64>,
     /// Environments stepped side by side (overrides run.envs).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     pub envs: Option<usize>,
     /// Number of agents (overrides env.agents).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     pub agents: Option<usize>,
+}
+
+/// A count flag: 0 is refused by the flag's own name, not later as a config key.
+fn at_least_one<T>(s: &str) -> Result<T, String>
+where
+    T: std::str::FromStr<Err = std::num::ParseIntError> + PartialEq + From<u8>,
+{
+    match s.parse::<T>() {
+        Ok(n) if n == T::from(0) => Err("must be at least 1".to_string()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 impl ConfigArgs {

@@ -78,7 +78,7 @@ impl fmt::Display for Phase {
 #[derive(Debug, thiserror::Error)]
 pub enum ConformanceError<E: std::error::Error + 'static> {
     #[error("the environment returned an error: {0}")]
-    Env(#[source] E),
+    Env(E),
     #[error("{phase}: {agent} has {got} observation values, observation_size() says {expected}")]
     ObservationSize {
         phase: Phase,

@@ -19,13 +19,14 @@ pub enum GeometryError {
     TooFewPoints { got: usize },
 }
 
-/// Errors of the environment layer.
+/// Errors of the environment layer. Each message is complete in itself (no
+/// [`source`](std::error::Error::source) chain), so printing it once says it all.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum EnvError {
     /// A shape built from simulator data was invalid.
     #[error("invalid geometry: {0}")]
-    Geometry(#[from] GeometryError),
+    Geometry(GeometryError),
     /// A configuration value is out of its valid range.
     #[error("invalid configuration: {field} = {value}: {reason}")]
     InvalidConfig {
@@ -41,23 +42,22 @@ pub enum EnvError {
         got: usize,
     },
     /// Reset asked for more agents than there are spawn slots.
-    #[error("{requested} agents requested but the spawn roads only have {available} slots; lower num_agents or lengthen the spawn roads")]
+    #[error("{requested} agents requested but the spawn roads only have {available} slots; lower the agent count (--agents, env.agents) or lengthen the spawn roads")]
     NotEnoughSpawnSlots { requested: usize, available: usize },
     /// An agent id the population manager does not know.
     #[error("unknown agent {0}")]
     UnknownAgent(String),
     /// Writing metrics failed.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}: {error}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Talking to SUMO failed (launch, a rejected command, a lost connection at reset).
-    #[error("SUMO: {0}")]
+    #[error(transparent)]
     Traci(#[from] crate::traci::TraciError),
     /// The scenario (network or config) could not be loaded.
-    #[error("scenario: {0}")]
+    #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
     /// `step` was called before `reset` or after the episode ended.
     #[error(
@@ -70,6 +70,12 @@ pub enum EnvError {
     /// Serialising metrics failed.
     #[error("cannot serialise metrics: {0}")]
     Serialise(String),
+}
+
+impl From<GeometryError> for EnvError {
+    fn from(e: GeometryError) -> Self {
+        EnvError::Geometry(e)
+    }
 }
 
 impl EnvError {

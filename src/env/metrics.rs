@@ -172,9 +172,9 @@ fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
 ) -> Result<(), EnvError> {
-    let io = |source| EnvError::Io {
+    let io = |error| EnvError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let mut tmp_name = path
         .file_name()

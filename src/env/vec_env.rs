@@ -79,7 +79,7 @@ impl VecEnv {
             .build()
             .map_err(|e| EnvError::Io {
                 path: "tokio runtime".into(),
-                source: e,
+                error: e,
             })?;
         Ok(VecEnv {
             episodes: vec![0; k],

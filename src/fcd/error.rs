@@ -17,15 +17,15 @@ impl fmt::Display for Location {
     }
 }
 
-/// Why reading, summarising or drawing an FCD trace failed.
+/// Why reading, summarising or drawing an FCD trace failed. Each message is complete in
+/// itself (no [`source`](std::error::Error::source) chain), so printing it once says it all.
 #[derive(Debug, thiserror::Error)]
 pub enum FcdError {
     /// The trace (or an output file) could not be opened, read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The XML itself is broken (bad syntax, mismatched tags, bad escapes, bad UTF-8).
     #[error("{path}: malformed XML at {at}: {message}")]
@@ -78,10 +78,10 @@ impl FcdError {
         matches!(self, FcdError::Truncated { .. })
     }
 
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         FcdError::Io {
             path: path.into(),
-            source,
+            error,
         }
     }
 }

@@ -491,7 +491,7 @@ impl<R: BufRead> FcdReader<R> {
             }
             XmlError::Io(io) => FcdError::Io {
                 path: self.path.clone(),
-                source: std::io::Error::new(io.kind(), io.to_string()),
+                error: std::io::Error::new(io.kind(), io.to_string()),
             },
             // Attributes are parsed after the event, which ends at the reader's position.
             XmlError::InvalidAttr(_) => FcdError::Xml {

@@ -162,9 +162,9 @@ fn footer_checksum(header: &[u8], footer: &[u8]) -> u32 {
 /// Writes a checkpoint atomically to `path` (see the module doc).
 pub fn save(path: &Path, learner: &dyn Learner, meta: &CheckpointMeta) -> Result<(), LearnError> {
     let bytes = encode(learner, meta)?;
-    write_atomically(path, &bytes).map_err(|source| LearnError::CheckpointWrite {
+    write_atomically(path, &bytes).map_err(|error| LearnError::CheckpointWrite {
         path: path.to_path_buf(),
-        source,
+        error,
     })
 }
 

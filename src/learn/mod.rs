@@ -52,7 +52,8 @@ use crate::env::api::AgentId;
 pub use buffer::{AgentState, Rollout};
 pub use config::{AlgorithmName, LearnConfig};
 
-/// Errors of the learning layer.
+/// Errors of the learning layer. Each message is complete in itself (no
+/// [`source`](std::error::Error::source) chain), so printing it once says it all.
 #[derive(Debug, thiserror::Error)]
 pub enum LearnError {
     /// The config is invalid; the message names the key and the accepted range.
@@ -60,24 +61,24 @@ pub enum LearnError {
     Config(String),
     /// The TOML text could not be parsed into a config.
     #[error("cannot parse learner config: {0}")]
-    ConfigParse(#[from] toml::de::Error),
-    /// A libtorch operation failed (shape mismatch, missing variable, ...).
+    ConfigParse(toml::de::Error),
+    /// A libtorch operation failed (shape mismatch, missing variable, ...); the message is
+    /// libtorch's first line, without its C++ backtrace.
     #[error("libtorch error: {}", checkpoint::first_line(&.0.to_string()))]
-    Torch(#[from] tch::TchError),
+    Torch(tch::TchError),
     /// The environment broke the contract the learner relies on.
     #[error("environment contract violated: {0}")]
     EnvContract(String),
     /// The environment itself returned an error.
     #[error("environment error: {0}")]
-    Env(#[source] Box<dyn std::error::Error + Send + Sync>),
+    Env(Box<dyn std::error::Error + Send + Sync>),
     /// Writing a checkpoint failed; the previous checkpoint at `path` is untouched.
     #[error(
-        "cannot write checkpoint {path}: {source} (the previous checkpoint, if any, is intact)"
+        "cannot write checkpoint {path}: {error} (the previous checkpoint, if any, is intact)"
     )]
     CheckpointWrite {
         path: std::path::PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Reading a checkpoint failed or the file is not a valid checkpoint.
     #[error("cannot read checkpoint {path}: {reason}")]
@@ -88,6 +89,18 @@ pub enum LearnError {
     /// A non-finite number appeared in a loss or an advantage.
     #[error("numerical failure: {0}")]
     NonFinite(String),
+}
+
+impl From<toml::de::Error> for LearnError {
+    fn from(e: toml::de::Error) -> Self {
+        LearnError::ConfigParse(e)
+    }
+}
+
+impl From<tch::TchError> for LearnError {
+    fn from(e: tch::TchError) -> Self {
+        LearnError::Torch(e)
+    }
 }
 
 /// How the policy picks actions.

@@ -28,14 +28,14 @@ use crate::env::api::ParallelEnv;
 use crate::env::factory::{EnvSource, EnvSpec};
 use crate::scenario::ScenarioKind;
 
-/// Errors of run configs and run folders.
+/// Errors of run configs and run folders. Each message is complete in itself (no
+/// [`source`](std::error::Error::source) chain), so printing it once says it all.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("cannot read config {path}")]
+    #[error("cannot read config {path}: {error}")]
     ConfigRead {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The TOML does not parse or does not fit the schema; `key` is the offending key
     /// (dotted, e.g. `learn.ppo.train_batch`) when it could be located.
@@ -62,11 +62,10 @@ pub enum RunError {
     RunMissing(PathBuf),
     #[error("{path} is not a run folder: {what} is missing")]
     NotARun { path: PathBuf, what: String },
-    #[error("cannot write {path}")]
+    #[error("cannot write {path}: {error}")]
     Write {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("cannot read {path}: {reason}")]
     Read { path: PathBuf, reason: String },
@@ -184,9 +183,9 @@ impl RunConfig {
 
     /// Reads and parses a run config file.
     pub fn from_file(path: &Path) -> Result<Self, RunError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RunError::ConfigRead {
+        let text = std::fs::read_to_string(path).map_err(|error| RunError::ConfigRead {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
@@ -276,7 +275,7 @@ impl RunDir {
         }
         std::fs::create_dir_all(dir.checkpoints_dir()).map_err(|source| RunError::Write {
             path: dir.checkpoints_dir(),
-            source,
+            error: source,
         })?;
         Ok(dir)
     }
@@ -306,7 +305,7 @@ impl RunDir {
         let path = self.lock_path();
         let write_err = |source| RunError::Write {
             path: path.clone(),
-            source,
+            error: source,
         };
         let mut file = std::fs::OpenOptions::new()
             .read(true)
@@ -395,7 +394,7 @@ impl RunDir {
     pub fn write_config(&self, config: &RunConfig) -> Result<(), RunError> {
         let path = self.config_path();
         write_atomically(&path, config.to_toml_string().as_bytes())
-            .map_err(|source| RunError::Write { path, source })
+            .map_err(|error| RunError::Write { path, error })
     }
 
     /// Reads the run's resolved config.
@@ -430,7 +429,7 @@ impl RunDir {
         for p in &all[..all.len().saturating_sub(keep)] {
             std::fs::remove_file(p).map_err(|source| RunError::Write {
                 path: p.clone(),
-                source,
+                error: source,
             })?;
         }
         Ok(())
@@ -529,7 +528,7 @@ impl ProgressWriter {
     fn with_rows(path: &Path, rows: Vec<ProgressRow>) -> Result<Self, RunError> {
         let write_err = |source| RunError::Write {
             path: path.to_path_buf(),
-            source,
+            error: source,
         };
         let mut text = format!("{}\n", ProgressRow::CSV_HEADER);
         for r in &rows {
@@ -554,7 +553,7 @@ impl ProgressWriter {
             .and_then(|_| self.file.flush())
             .map_err(|source| RunError::Write {
                 path: self.path.clone(),
-                source,
+                error: source,
             })?;
         self.rows.push(row.clone());
         Ok(())
@@ -613,7 +612,7 @@ impl<E: ParallelEnv + Send> TrainSession<E> {
         if curve.is_file() {
             std::fs::remove_file(&curve).map_err(|source| RunError::Write {
                 path: curve.clone(),
-                source,
+                error: source,
             })?;
         }
         dir.write_config(&config)?;

@@ -66,15 +66,22 @@ pub struct ExportReport {
 
 /// Runs the export; see the module docs.
 pub fn export_fcd(options: &ExportOptions) -> Result<ExportReport, ReplayError> {
-    let (_dir, run_config, checkpoint, mut env_config) = options.rollout.resolve()?;
-    if let TraceSink::File(p) = &options.out {
-        let name = p.display().to_string();
-        if name.ends_with(".gz") {
-            return Err(ReplayError::Invalid(format!(
-                "{name}: write a plain .xml trace (gzip it afterwards if needed)"
-            )));
+    // The destinations first: an export can take minutes, and its end is no time to learn
+    // that the output cannot be written.
+    let trace_file = match &options.out {
+        TraceSink::File(p) => {
+            let name = p.display().to_string();
+            if name.ends_with(".gz") {
+                return Err(ReplayError::Invalid(format!(
+                    "{name}: write a plain .xml trace (gzip it afterwards if needed)"
+                )));
+            }
+            Some(writable_destination(p)?)
         }
-    }
+        TraceSink::Stdout => None,
+    };
+    drop(writable_destination(&options.outcomes)?);
+    let (_dir, run_config, checkpoint, mut env_config) = options.rollout.resolve()?;
     let work = tempfile::Builder::new()
         .prefix("traco-fcd-")
         .tempdir()
@@ -123,13 +130,7 @@ pub fn export_fcd(options: &ExportOptions) -> Result<ExportReport, ReplayError> 
             s
         }
         TraceSink::File(path) => {
-            let dir = match path.parent() {
-                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-                _ => PathBuf::from("."),
-            };
-            std::fs::create_dir_all(&dir).map_err(|e| ReplayError::io(&dir, e))?;
-            let tmp =
-                tempfile::NamedTempFile::new_in(&dir).map_err(|e| ReplayError::io(&dir, e))?;
+            let tmp = trace_file.expect("a file sink has its temporary file");
             let mut w = BufWriter::new(tmp.as_file());
             let s = merge_traces(&observer.files, step_length, &mut w, &mut times)?;
             w.flush().map_err(|e| ReplayError::io(path, e))?;
@@ -171,6 +172,56 @@ pub fn export_fcd(options: &ExportOptions) -> Result<ExportReport, ReplayError> 
         steps: observer.progress.steps,
         steps_per_second: observer.progress.steps_per_second(),
         warnings: stats.warnings,
+    })
+}
+
+/// Checks that `path` can be written before any work: it is a regular file or does not
+/// exist yet, and its folder (created if missing) takes a new file. Returns that new file,
+/// a temporary sibling of `path` to be renamed over it once complete.
+fn writable_destination(path: &Path) -> Result<tempfile::NamedTempFile, ReplayError> {
+    let fail = |reason: String| ReplayError::Destination {
+        path: path.to_path_buf(),
+        reason,
+    };
+    // The OS error, without the temporary file's name that tempfile adds.
+    let plain = |e: std::io::Error| {
+        let text = e.to_string();
+        text.split(" at path ")
+            .next()
+            .unwrap_or_default()
+            .to_string()
+    };
+    if let Ok(meta) = std::fs::metadata(path) {
+        if !meta.is_file() {
+            let what = if meta.is_dir() {
+                "a folder"
+            } else {
+                "not a regular file"
+            };
+            return Err(fail(format!("it is {what}; give a file name")));
+        }
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    // A file where a folder should be: say so, not create_dir_all's "File exists".
+    if let Some(file) = dir.ancestors().find(|a| a.exists()).filter(|a| !a.is_dir()) {
+        return Err(fail(format!("{} is a file, not a folder", file.display())));
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| {
+        fail(format!(
+            "cannot create its folder {}: {}",
+            dir.display(),
+            plain(e)
+        ))
+    })?;
+    tempfile::NamedTempFile::new_in(&dir).map_err(|e| {
+        fail(format!(
+            "its folder {} does not take new files ({})",
+            dir.display(),
+            plain(e)
+        ))
     })
 }
 

@@ -42,12 +42,14 @@ pub enum ReplayError {
     #[error(transparent)]
     Factory(#[from] FactoryError),
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
+    /// An output file cannot be written (checked before the work starts).
+    #[error("cannot write {path}: {reason}; nothing was exported")]
+    Destination { path: PathBuf, reason: String },
     /// An FCD file SUMO wrote is not what the merge expects.
     #[error("{path}, line {line}: {reason}")]
     Trace {
@@ -61,10 +63,10 @@ pub enum ReplayError {
 }
 
 impl ReplayError {
-    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: &Path, error: std::io::Error) -> Self {
         ReplayError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         }
     }
 }

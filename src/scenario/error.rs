@@ -2,15 +2,15 @@
 
 use std::path::PathBuf;
 
-/// Why a network, a scenario config or a generation step failed.
+/// Why a network, a scenario config or a generation step failed. Each message is complete in
+/// itself (no [`source`](std::error::Error::source) chain), so printing it once says it all.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The XML itself is broken (truncated, unbalanced tags, bad attribute syntax).
     #[error("{path}: malformed XML near byte {position}: {message}")]
@@ -19,6 +19,12 @@ pub enum ScenarioError {
         position: u64,
         message: String,
     },
+    /// The file holds nothing but white space.
+    #[error("{path} is empty; expected a SUMO network (a .net.xml written by netconvert)")]
+    Empty { path: PathBuf },
+    /// The file is text but not XML (it starts with `start`).
+    #[error("{path} is not XML (it starts with \"{start}\"); expected a SUMO network (a .net.xml written by netconvert)")]
+    NotXml { path: PathBuf, start: String },
     /// Well-formed XML, but not a SUMO network.
     #[error("{path} is not a SUMO network: the root element is <{found}>, expected <net> (a .net.xml written by netconvert)")]
     NotANet { path: PathBuf, found: String },
@@ -45,10 +51,10 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: std::io::Error) -> Self {
         ScenarioError::Io {
             path: path.into(),
-            source,
+            error,
         }
     }
 }

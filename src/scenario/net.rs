@@ -204,6 +204,7 @@ impl<R: BufRead> Parser<R> {
         let mut buf = Vec::new();
         let mut depth = 0usize;
         let mut seen_root = false;
+        let mut prolog_seen = false;
         // The edge whose <lane> children are being read.
         let mut open_edge: Option<Edge> = None;
         loop {
@@ -224,7 +225,26 @@ impl<R: BufRead> Parser<R> {
                     (None, false)
                 }
                 Event::Eof => break,
-                _ => (None, false),
+                // Text outside any element: not XML (a CSV, a log, a README...).
+                Event::Text(t) if !seen_root => {
+                    let text = String::from_utf8_lossy(t).into_owned();
+                    let line = text.trim().lines().next().unwrap_or("").to_owned();
+                    if !line.is_empty() {
+                        let mut start: String = line.chars().take(40).collect();
+                        if start.len() < line.len() {
+                            start.push_str("...");
+                        }
+                        return Err(ScenarioError::NotXml {
+                            path: self.path.clone(),
+                            start,
+                        });
+                    }
+                    (None, false)
+                }
+                _ => {
+                    prolog_seen = true;
+                    (None, false)
+                }
             };
             if let Some(el) = start {
                 if !seen_root {
@@ -270,10 +290,12 @@ impl<R: BufRead> Parser<R> {
             buf.clear();
         }
         if !seen_root {
-            return Err(ScenarioError::NotANet {
-                path: self.path,
-                found: "nothing (empty document)".to_owned(),
-            });
+            if !prolog_seen {
+                return Err(ScenarioError::Empty { path: self.path });
+            }
+            return Err(
+                self.xml_error("the file ends before its <net> element (truncated?)".to_owned())
+            );
         }
         if depth != 0 {
             return Err(self.xml_error("the file ends inside an element (truncated?)".to_owned()));
@@ -512,6 +534,14 @@ mod tests {
             e.to_string().contains("'ten' is not a finite number"),
             "{e}"
         );
-        assert!(parse("").is_err());
+        assert!(matches!(parse(""), Err(ScenarioError::Empty { .. })));
+        assert!(matches!(parse(" \n "), Err(ScenarioError::Empty { .. })));
+        // Text that is not XML is called that, not "empty".
+        let e = parse("hello world\nsecond line").unwrap_err();
+        assert!(matches!(e, ScenarioError::NotXml { .. }), "{e}");
+        assert!(e.to_string().contains("\"hello world\""), "{e}");
+        // A prolog and nothing more: cut before the root.
+        let e = parse("<?xml version=\"1.0\"?>\n<!-- netconvert -->\n").unwrap_err();
+        assert!(e.to_string().contains("truncated"), "{e}");
     }
 }

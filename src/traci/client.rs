@@ -143,16 +143,24 @@ impl TraciClient {
         batch: &'b mut Batch,
     ) -> Result<BatchReply<'b>, TraciError> {
         if let Some(reason) = &self.broken {
+            // SUMO's stderr went with the first error: not again.
             let reason = format!("the connection failed earlier: {reason}");
             return Err(TraciError::ConnectionLost {
                 reason,
-                stderr_tail: self.stderr_tail(),
+                stderr_tail: String::new(),
             });
         }
         let (request, reply) = batch.prepare()?;
         if let Err(e) = self.conn.round_trip(request, reply).await {
-            self.broken = Some(e.to_string());
-            return Err(self.with_stderr(e));
+            let e = self.with_stderr(e);
+            self.broken = Some(match &e {
+                TraciError::ConnectionLost { reason, .. } => reason.clone(),
+                TraciError::Timeout { after, .. } => {
+                    format!("SUMO did not answer within {after:?}")
+                }
+                other => other.to_string(),
+            });
+            return Err(e);
         }
         batch.parse_reply(&mut self.store)?;
         Ok(BatchReply::new(batch))
@@ -204,10 +212,22 @@ impl TraciClient {
 
     fn with_stderr(&mut self, e: TraciError) -> TraciError {
         match e {
-            TraciError::ConnectionLost { reason, .. } => TraciError::ConnectionLost {
-                reason,
-                stderr_tail: self.stderr_tail(),
-            },
+            TraciError::ConnectionLost { reason, .. } => {
+                let (how, stderr_tail) = match self.sumo.as_mut() {
+                    Some(sumo) => sumo.describe_end(),
+                    None => (None, String::new()),
+                };
+                // "SUMO was killed by signal 9 (SIGKILL)" says why the socket closed.
+                let reason = match how {
+                    Some(how) if reason == "SUMO closed the connection" => how,
+                    Some(how) => format!("{reason}; {how}"),
+                    None => reason,
+                };
+                TraciError::ConnectionLost {
+                    reason,
+                    stderr_tail,
+                }
+            }
             TraciError::Timeout { after, .. } => TraciError::Timeout {
                 after,
                 stderr_tail: self.stderr_tail(),

@@ -42,7 +42,8 @@ pub enum WireError {
     Malformed(String),
 }
 
-/// Anything that can go wrong talking to SUMO.
+/// Anything that can go wrong talking to SUMO. Each message is complete in itself (no
+/// [`source`](std::error::Error::source) chain), so printing it once says it all.
 #[derive(Debug, thiserror::Error)]
 pub enum TraciError {
     /// SUMO answered a command with an error (or "not implemented") status. The other
@@ -54,12 +55,8 @@ pub enum TraciError {
         message: String,
     },
     /// SUMO's reply could not be decoded.
-    #[error("malformed TraCI reply ({context}): {source}")]
-    Protocol {
-        context: String,
-        #[source]
-        source: WireError,
-    },
+    #[error("malformed TraCI reply ({context}): {error}")]
+    Protocol { context: String, error: WireError },
     /// SUMO died, closed the socket, or the socket failed.
     #[error("connection to SUMO lost: {reason}{}", tail(stderr_tail))]
     ConnectionLost { reason: String, stderr_tail: String },
@@ -140,10 +137,10 @@ impl TraciError {
         }
     }
 
-    pub(crate) fn protocol(context: impl Into<String>, source: WireError) -> TraciError {
+    pub(crate) fn protocol(context: impl Into<String>, error: WireError) -> TraciError {
         TraciError::Protocol {
             context: context.into(),
-            source,
+            error,
         }
     }
 }

@@ -151,7 +151,61 @@ impl StderrTail {
             .eof
             .wait_timeout_while(guard, wait_for_eof, |s| !s.eof)
             .unwrap_or_else(|p| p.into_inner());
-        guard.lines.iter().map(|l| format!("{l}\n")).collect()
+        summarise(guard.lines.iter().map(String::as_str))
+    }
+}
+
+/// Lines of SUMO's stderr shown in an error, at most.
+const SHOWN_STDERR_LINES: usize = 10;
+
+/// The part of SUMO's stderr that can explain a failure: without its echoes of TraCI
+/// errors (`Answered with error to command ...`, which the client already has as
+/// replies), runs of the same line said once with a count, the last
+/// [`SHOWN_STDERR_LINES`] lines.
+fn summarise<'a>(lines: impl Iterator<Item = &'a str>) -> String {
+    let mut runs: Vec<(&str, usize)> = Vec::new();
+    for line in lines.filter(|l| !l.contains("Answered with error to command")) {
+        match runs.last_mut() {
+            Some((last, n)) if *last == line => *n += 1,
+            _ => runs.push((line, 1)),
+        }
+    }
+    let skip = runs.len().saturating_sub(SHOWN_STDERR_LINES);
+    runs[skip..]
+        .iter()
+        .map(|(line, n)| match n {
+            1 => format!("{line}\n"),
+            n => format!("{line} (x{n})\n"),
+        })
+        .collect()
+}
+
+/// How a SUMO that is gone ended, for an error message; `external` is true for the
+/// signals something outside sends (kill, Ctrl-C, a shutdown), after which SUMO's stderr
+/// explains nothing.
+fn describe_exit(status: ExitStatus) -> (String, bool) {
+    use std::os::unix::process::ExitStatusExt as _;
+    match status.signal() {
+        Some(signal) => {
+            let (name, external) = match signal {
+                libc::SIGHUP => ("SIGHUP", true),
+                libc::SIGINT => ("SIGINT", true),
+                libc::SIGKILL => ("SIGKILL", true),
+                libc::SIGTERM => ("SIGTERM", true),
+                libc::SIGABRT => ("SIGABRT", false),
+                libc::SIGSEGV => ("SIGSEGV", false),
+                libc::SIGBUS => ("SIGBUS", false),
+                libc::SIGFPE => ("SIGFPE", false),
+                _ => ("", false),
+            };
+            let text = if name.is_empty() {
+                format!("SUMO was killed by signal {signal}")
+            } else {
+                format!("SUMO was killed by signal {signal} ({name})")
+            };
+            (text, external)
+        }
+        None => (format!("SUMO exited ({status})"), false),
     }
 }
 
@@ -392,6 +446,16 @@ impl SumoProcess {
             Duration::ZERO
         };
         self.stderr.text(wait)
+    }
+    /// When SUMO is gone (a lost connection): how it ended and the part of its stderr
+    /// worth showing (none after an outside kill). Waits (bounded) for it to exit.
+    pub fn describe_end(&mut self) -> (Option<String>, String) {
+        let tail = self.stderr_tail();
+        match self.try_exit_status().map(describe_exit) {
+            Some((how, true)) => (Some(how), String::new()),
+            Some((how, false)) => (Some(how), tail),
+            None => (None, tail),
+        }
     }
     /// Waits up to `timeout` for SUMO to exit by itself, then kills it.
     pub fn finish(&mut self, timeout: Duration) {

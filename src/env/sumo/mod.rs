@@ -248,7 +248,7 @@ impl SumoCore {
                     // agents' vType (and zone polygons) into a private folder.
                     let dir = tempfile::tempdir().map_err(|e| EnvError::Io {
                         path: std::env::temp_dir(),
-                        source: e,
+                        error: e,
                     })?;
                     sumo_files::write_additional(dir.path(), "agents", &scenario)?;
                     let path = dir.path().join("agents.add.xml").display().to_string();
@@ -1047,7 +1047,7 @@ impl SumoEnv {
             .build()
             .map_err(|e| EnvError::Io {
                 path: "tokio runtime".into(),
-                source: e,
+                error: e,
             })?;
         Ok(SumoEnv {
             core: SumoCore::new(config)?,
