@@ -2,6 +2,7 @@
 //! `traceExporter.py` converts the same trace, and `fcd-summary` writes the table, CSV,
 //! JSON and two pictures whose numbers agree with sumolib-computed ones. Cut and broken
 //! traces give a warning or a clear error, never a panic.
+mod common;
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -35,7 +36,7 @@ fn sumo_trace(dir: &Path) -> PathBuf {
     let routes = dir.join("cars.rou.xml");
     std::fs::write(&routes, ROUTES).unwrap();
     let trace = dir.join("run.fcd.xml");
-    let out = Command::new("sumo")
+    let out = Command::new(common::sumo_binary())
         .arg("-c")
         .arg(root().join("sumo_nets/intersection.sumocfg"))
         .arg("-r")

@@ -1,6 +1,7 @@
 //! Drivability with real SUMO: every scenario network loads with the sub-lane options of
 //! its .sumocfg, and SUMO-driven vehicles (default driver model) on every spawn road ->
 //! destination route arrive, with no teleport and no collision, in an uncongested run.
+mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -53,7 +54,7 @@ fn drive_every_route(scenario: &Scenario, cfg: Option<&Path>) {
         tmp.path().join("stats.xml"),
         tmp.path().join("coll.xml"),
     );
-    let mut cmd = Command::new("sumo");
+    let mut cmd = Command::new(common::sumo_binary());
     match cfg {
         Some(cfg) => cmd.arg("-c").arg(cfg),
         None => cmd

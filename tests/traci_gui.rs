@@ -132,7 +132,12 @@ async fn sumo_gui_tracks_zooms_and_screenshots_a_vehicle() {
     let mut client = TraciClient::launch(&options)
         .await
         .expect("sumo-gui launches");
-    assert_eq!(client.version().api, 20);
+    // sumo-gui speaks the API of its release (the same as the sumo under test in CI).
+    assert!(
+        traco_sumo::traci::constants::SUPPORTED_API_VERSIONS.contains(&client.version().api),
+        "{:?}",
+        client.version()
+    );
 
     let mut batch = Batch::new();
     batch.vehicle_add(

@@ -135,7 +135,7 @@ async fn a_sumo_waiting_for_our_connection_listens_on_no_address_other_hosts_can
     let inside = wait_until_listening(pid, sumo.port());
     assert!(
         inside.addr.is_unspecified(),
-        "SUMO 1.15 listens on every interface: {inside:?}"
+        "SUMO (1.15 and 1.28) listens on every interface: {inside:?}"
     );
     assert_listens_on_loopback_only(pid);
     // Nobody here reaches it, on this host's addresses or on our loopback.

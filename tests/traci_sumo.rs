@@ -1,4 +1,5 @@
-//! The TraCI client against real SUMO 1.15 processes (each test starts its own on a free port).
+//! The TraCI client against real SUMO processes (each test starts its own): Debian's 1.15,
+//! or the one `$SUMO_BINARY` names (CI's second pass: 1.28 from PyPI).
 mod common;
 
 use common::Scenario;
@@ -24,9 +25,17 @@ async fn step(client: &mut TraciClient) {
 async fn launch_checks_the_api_version_and_close_ends_sumo() {
     let sc = Scenario::new(200.0, 3, "");
     let client = sc.launch(&[]).await;
-    assert_eq!(client.version().api, 20);
+    // The API version and the server string of the SUMO under test, as its --version says.
+    let version = common::sumo_version();
+    if let Some(api) = common::expected_api_version(version) {
+        assert_eq!(client.version().api, api, "{:?}", client.version());
+    }
+    let (major, minor, patch) = version;
     assert!(
-        client.version().server.contains("SUMO 1.15"),
+        client
+            .version()
+            .server
+            .contains(&format!("SUMO {major}.{minor}.{patch}")),
         "{:?}",
         client.version()
     );
@@ -638,7 +647,11 @@ async fn a_missing_sumo_binary_is_a_clear_error() {
 #[tokio::test]
 async fn a_bad_net_file_reports_sumos_stderr() {
     let sc = Scenario::new(200.0, 1, "");
-    std::fs::write(sc.path("net.net.xml"), "<net><broken").unwrap();
+    // A net cut in the middle of a tag (SUMO 1.28 crashes on "<net><broken", a start tag
+    // cut at end of input; both 1.15 and 1.28 report this cut).
+    let net = std::fs::read_to_string(sc.path("net.net.xml")).unwrap();
+    let cut = net.find("<edge ").expect("an edge") + "<edge id".len();
+    std::fs::write(sc.path("net.net.xml"), format!("{}=x y", &net[..cut])).unwrap();
     let err = TraciClient::launch(&sc.options(&[])).await.unwrap_err();
     assert!(matches!(err, TraciError::Launch { .. }), "{err}");
     assert!(err.stderr_tail().unwrap().contains("Error"), "{err}");

@@ -82,6 +82,43 @@ impl Scenario {
     }
 }
 
+/// The SUMO under test: `$SUMO_BINARY`, else `sumo` on PATH (the launcher's own rule). CI
+/// runs the SUMO-facing tests twice: with Debian's SUMO 1.15, then with 1.28 from PyPI.
+pub fn sumo_binary() -> String {
+    match std::env::var("SUMO_BINARY") {
+        Ok(b) if !b.is_empty() => b,
+        _ => "sumo".to_string(),
+    }
+}
+
+/// The version of the SUMO under test, from `--version` ("Eclipse SUMO sumo Version
+/// 1.15.0" in 1.15, "Eclipse SUMO sumo 1.28.0" in 1.28): `(1, 28, 0)`.
+pub fn sumo_version() -> (u32, u32, u32) {
+    let out = Command::new(sumo_binary())
+        .arg("--version")
+        .output()
+        .expect("sumo --version runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let first = text.lines().next().unwrap_or("");
+    let v = first
+        .split_whitespace()
+        .last()
+        .unwrap_or_else(|| panic!("no version in {first:?}"));
+    let n: Vec<u32> = v.split('.').map(|p| p.parse().unwrap()).collect();
+    (n[0], n[1], *n.get(2).unwrap_or(&0))
+}
+
+/// The TraCI API version a SUMO release speaks (TRACI.md §5: 20 through 1.18, 21 from 1.19,
+/// 22 by 1.24); `None` between 1.22 and 1.24, where the reference does not say.
+pub fn expected_api_version((major, minor, _): (u32, u32, u32)) -> Option<i32> {
+    match (major, minor) {
+        (1, 0..=18) => Some(20),
+        (1, 19..=22) => Some(21),
+        (1, 23) => None,
+        _ => Some(22),
+    }
+}
+
 pub fn exists(p: &Path) -> bool {
     p.exists()
 }
