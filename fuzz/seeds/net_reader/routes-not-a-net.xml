@@ -1,0 +1,1 @@
+<routes><vehicle id="v" depart="0"/></routes>
