@@ -88,12 +88,19 @@ fn a_missing_file_is_said_once() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
     let o = out.to_str().unwrap();
+    // A --net that is no file is looked up among the bundled nets first.
     let e = error_of(
         &["train", "--net", "/nonexistent/x.net.xml", "--out", o],
         &[],
     );
-    assert_eq!(count(&e, "No such file or directory"), 1, "{e}");
+    assert_eq!(count(&e, "no such net"), 1, "{e}");
     assert_eq!(count(&e, "/nonexistent/x.net.xml"), 1, "{e}");
+    // A net file that cannot be read.
+    let unreadable = tmp.path().join("dir.net.xml");
+    std::fs::create_dir(&unreadable).unwrap();
+    let u = unreadable.to_str().unwrap();
+    let e = error_of(&["train", "--net", u, "--out", o], &[]);
+    assert_eq!(count(&e, u), 1, "{e}");
     assert!(!out.exists(), "a failed start leaves no run folder");
     let e = error_of(&["fcd-summary", "/nonexistent/t.fcd.xml"], &[]);
     assert_eq!(count(&e, "No such file or directory"), 1, "{e}");

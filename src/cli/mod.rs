@@ -3,9 +3,14 @@
 
 mod bench;
 mod bench_train;
+#[cfg(test)]
+mod doc_commands;
+mod env;
 mod eval;
+mod experiment;
 mod export_fcd;
 mod fcd_summary;
+mod net_arg;
 mod nets;
 mod replay;
 mod train;
@@ -30,12 +35,17 @@ pub enum Command {
     FcdSummary(fcd_summary::FcdSummaryArgs),
     /// Train a learner on a scenario, writing a run folder (or continue one: --resume).
     Train(train::TrainArgs),
-    /// Evaluate a run's policy (or a random baseline): metrics table, JSON, sweep curve.
+    /// Evaluate a run's policy or a scripted baseline: metrics table, JSON, sweep curve.
     Eval(eval::EvalArgs),
     /// Replay a run's policy live in sumo-gui: coloured cars, tracking, screenshots.
     Replay(replay::ReplayArgs),
     /// Export a run's policy as an FCD trace written by SUMO, with a per-vehicle outcome file.
     ExportFcd(export_fcd::ExportFcdArgs),
+    /// Look inside the environment: `env inspect` draws what one agent perceives.
+    Env(env::EnvArgs),
+    /// Run a grid of scenarios x algorithms x seeds (here or on SLURM) and report it
+    /// (docs/experiments.md).
+    Experiment(experiment::ExperimentArgs),
 }
 
 /// Runs the parsed command.
@@ -48,5 +58,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(args) => eval::run(args),
         Command::Replay(args) => replay::run(args),
         Command::ExportFcd(args) => export_fcd::run(args),
+        Command::Env(args) => env::run(args),
+        Command::Experiment(args) => experiment::run(args),
     }
 }

@@ -26,11 +26,13 @@ use rand_chacha::ChaCha8Rng;
 pub use config::SumoEnvConfig;
 
 use crate::env::api::{
-    Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv, ResetOutput, StepResult,
+    Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv, ResetOutput, SpeedGauge,
+    StepResult,
 };
 use crate::env::geometry::OrientedRect;
+use crate::env::inspect::Perception;
 use crate::env::lidar::{Lidar, LidarScene, LineDetector};
-use crate::env::metrics::{EfficiencyNorm, EpisodeMetrics, EpisodeTally};
+use crate::env::metrics::EpisodeMetrics;
 use crate::env::neighbourhood::{AgentPose, NeighbourFinder};
 use crate::env::observation::{EdgeSensing, LaneSensing, ObservationBuilder, ObservationInputs};
 use crate::env::outcome::{
@@ -145,9 +147,9 @@ pub struct SumoCore {
     collisions: HashSet<String>,
     episode_step: u64,
     running: bool,
-    episodes: u64,
     seed: u64,
-    tally: EpisodeTally,
+    /// The running episode's counts (seed and length are filled in when it ends).
+    tally: EpisodeMetrics,
     last_metrics: Option<EpisodeMetrics>,
     timings: StepTimings,
     scratch_obs: Vec<f32>,
@@ -290,9 +292,8 @@ impl SumoCore {
             collisions: HashSet::new(),
             episode_step: 0,
             running: false,
-            episodes: 0,
             seed: 0,
-            tally: EpisodeTally::default(),
+            tally: EpisodeMetrics::default(),
             last_metrics: None,
             timings: StepTimings::default(),
         })
@@ -306,6 +307,53 @@ impl SumoCore {
     /// Values per observation.
     pub fn observation_size(&self) -> usize {
         self.builder.size()
+    }
+
+    /// How the ego speed is read from an observation and what actions do to it.
+    pub fn speed_gauge(&self) -> SpeedGauge {
+        SpeedGauge {
+            index: self.builder.layout().speed_index(),
+            max_speed: self.scenario.vehicle.max_speed,
+            max_acceleration: self.control.max_acceleration,
+            max_deceleration: self.control.max_deceleration,
+            dt: self.control.dt,
+        }
+    }
+
+    /// What active agent `id` perceives now (its last observation, rebuilt as rays over the
+    /// scene); `None` for an agent not acting.
+    pub fn perception(&self, id: &AgentId) -> Option<Result<Perception, EnvError>> {
+        let agent = self.active.get(id)?;
+        let others = self
+            .active
+            .iter()
+            .map(|(i, a)| (i, a, false))
+            .chain(self.lingering.iter().map(|(i, a)| (i, a, true)))
+            .filter(|(i, a, _)| *i != id && a.pending.is_none() && !a.vanished)
+            .map(|(_, a, finished)| (*a.body.rect(), finished))
+            .collect();
+        let plan = &self.world.routes[agent.route.0][agent.route.1];
+        let k = (agent.route_index + usize::from(agent.on_internal)).min(plan.checkpoints.len());
+        let end = (k + self.builder.layout().navigation_checkpoints).min(plan.checkpoints.len());
+        Some(Perception::from_observation(
+            id.clone(),
+            self.episode_step,
+            *agent.body.rect(),
+            self.builder.layout(),
+            agent.last_observation.clone(),
+            others,
+            self.world.obstacles.clone(),
+            self.world.road_edges.clone(),
+            plan.checkpoints[k..end]
+                .iter()
+                .map(|c| c.position)
+                .collect(),
+        ))
+    }
+
+    /// The scenario's static geometry (lanes, road boundaries, routes).
+    pub fn world(&self) -> &World {
+        &self.world
     }
 
     /// The target population (`num_agents`, or the scenario's count).
@@ -470,7 +518,7 @@ impl SumoCore {
         self.to_stop.clear();
         // Commands for the last episode's agents must not reach this one's (ids are reused).
         self.queued.clear();
-        self.tally = EpisodeTally::default();
+        self.tally = EpisodeMetrics::default();
         self.episode_step = 0;
         let mut points = self
             .spawner
@@ -722,6 +770,22 @@ impl SumoCore {
         for agent in self.active.values_mut().chain(self.lingering.values_mut()) {
             agent.read(store, &self.world, dt);
         }
+        // Crashes are body contacts, wherever they happen (MetaDrive's are physical
+        // contacts). SUMO's list above stays a second source, but it misses contacts on
+        // junctions whose internal lanes are not foes of each other.
+        let bodies: Vec<(&AgentId, &OrientedRect)> = self
+            .active
+            .iter()
+            .chain(self.lingering.iter())
+            .filter(|(_, a)| a.pending.is_none() && !a.vanished)
+            .map(|(id, a)| (id, a.body.rect()))
+            .collect();
+        for (id, _) in crate::env::geometry::overlapping_pairs(bodies.iter().map(|(_, r)| *r))
+            .into_iter()
+            .flat_map(|(i, j)| [bodies[i], bodies[j]])
+        {
+            self.collisions.insert(id.0.clone());
+        }
         let mut res = StepResult::default();
         let mut finished: Vec<(AgentId, Outcome)> = Vec::new();
         let step = self.episode_step;
@@ -897,10 +961,14 @@ impl SumoCore {
             });
             let centre = agent.body.center();
             let heading = agent.body.heading();
+            // The lidar sees vehicles (standing ones included) and fixed obstacles only, as
+            // MetaDrive's: road borders would hide crossing traffic behind the line between
+            // a road's two directions. Borders reach the agent through the edge distances
+            // or the side detector.
             let lidar_scene = LidarScene {
                 vehicles: &rects,
                 obstacles: &self.world.obstacles,
-                boundaries: &self.world.road_edges,
+                boundaries: &[],
             };
             self.lidar.scan_into(
                 centre,
@@ -997,15 +1065,11 @@ impl SumoCore {
         if self.tally.spawned == 0 {
             return;
         }
-        self.episodes += 1;
-        self.last_metrics = Some(EpisodeMetrics::from_tally(
-            self.episodes - 1,
-            self.seed,
-            self.episode_step,
-            &self.tally,
-            EfficiencyNorm::FixedSteps(self.rules.horizon),
-        ));
-        self.tally = EpisodeTally::default();
+        self.last_metrics = Some(EpisodeMetrics {
+            seed: self.seed,
+            length: self.episode_step as usize,
+            ..std::mem::take(&mut self.tally)
+        });
     }
 }
 
