@@ -272,8 +272,23 @@ fn errors_are_clear() {
     let err = fails(&["train", "--config", &bad, "--net", "synthetic", "--out", o]);
     assert!(err.contains(&bad) && err.contains("run.stesp"), "{err}");
 
-    let bad = write_config(tmp.path(), "[learn.ppo]\nminibatch = 5000\n");
-    let err = fails(&["train", "--config", &bad, "--net", "synthetic", "--out", o]);
+    // Minibatches are checked against agent-step batches (env-step batches vary in size);
+    // --steps bounds the run should the check ever pass.
+    let bad = write_config(
+        tmp.path(),
+        "[learn.ppo]\nbatch_unit = \"agent-steps\"\nminibatch = 5000\n",
+    );
+    let err = fails(&[
+        "train",
+        "--config",
+        &bad,
+        "--net",
+        "synthetic",
+        "--steps",
+        "200",
+        "--out",
+        o,
+    ]);
     assert!(err.contains("learn.ppo.minibatch"), "{err}");
     assert!(!out.exists(), "a failed start leaves no run folder");
 
