@@ -36,7 +36,7 @@ use crate::env::metrics::EpisodeMetrics;
 use crate::env::neighbourhood::{AgentPose, NeighbourFinder};
 use crate::env::observation::{EdgeSensing, LaneSensing, ObservationBuilder, ObservationInputs};
 use crate::env::outcome::{
-    detect_outcome, DestinationStatus, OutcomeInputs, OutcomeRules, RoadBounds,
+    detect_outcome, is_success, DestinationStatus, OutcomeInputs, OutcomeRules, RoadBounds,
 };
 use crate::env::population::{Departure, Population, PopulationConfig};
 use crate::env::reward::{step_reward, RewardConfig, RewardInputs};
@@ -101,6 +101,9 @@ pub enum StepCommand {
         view: String,
         agent: Option<AgentId>,
     },
+    /// `vehicle.remove` of an agent's car: SUMO drops it where it is, as it drops a car it
+    /// loses (fault injection in tests).
+    Remove { agent: AgentId },
     /// `gui.screenshot` of a view, written by SUMO at the end of the step.
     Screenshot {
         view: String,
@@ -729,6 +732,10 @@ impl SumoCore {
                 StepCommand::SetColor { agent, color } if in_sumo(&agent) => {
                     b.vehicle_set_color(&agent.0, color);
                 }
+                StepCommand::Remove { agent } if in_sumo(&agent) => {
+                    b.vehicle_remove(&agent.0, RemoveReason::Vaporized);
+                }
+                StepCommand::Remove { .. } => {}
                 StepCommand::TrackVehicle { view, agent } => match agent {
                     Some(a) if in_sumo(&a) => {
                         b.gui_track_vehicle(&view, &a.0);
@@ -795,42 +802,42 @@ impl SumoCore {
             let toll = agent.toll.as_mut().map(|t| t.update(step, inside));
             let plan = &self.world.routes[agent.route.0][agent.route.1];
             let final_edge = plan.edges.last().map(String::as_str).unwrap_or("");
+            let road = agent.road_bounds(&self.world);
+            let dest_road = self.world.edges.get(final_edge).map(|e| RoadBounds {
+                left: &e.left,
+                right: &e.right,
+            });
+            let remaining = self
+                .world
+                .lanes
+                .get(&agent.lane_id)
+                .map_or(f64::INFINITY, |l| l.length - agent.lane_pos);
+            let inputs = OutcomeInputs {
+                body: &agent.body,
+                road,
+                off_network: agent.off_network,
+                destination: DestinationStatus {
+                    on_final_edge: agent.road_id == final_edge,
+                    remaining_on_final_lane: remaining,
+                    road: dest_road,
+                },
+                collided: self.collisions.contains(&id.0),
+                obstacles: &self.world.obstacles,
+                toll,
+                episode_step: step,
+                agent_steps: agent.steps,
+            };
             let outcome = if agent.vanished {
-                // SUMO dropped the car: at the end of its route that is an arrival.
-                Some(if agent.road_id == final_edge {
+                // SUMO dropped the car. Only the 5 m rule, on its last known state, makes
+                // that a success; anywhere else (removed mid-edge, teleported) the
+                // simulator lost it.
+                Some(if is_success(&self.rules, &inputs) {
                     Outcome::Success
                 } else {
                     Outcome::SimulatorLost
                 })
             } else {
-                let road = agent.road_bounds(&self.world);
-                let dest_road = self.world.edges.get(final_edge).map(|e| RoadBounds {
-                    left: &e.left,
-                    right: &e.right,
-                });
-                let remaining = self
-                    .world
-                    .lanes
-                    .get(&agent.lane_id)
-                    .map_or(f64::INFINITY, |l| l.length - agent.lane_pos);
-                detect_outcome(
-                    &self.rules,
-                    &OutcomeInputs {
-                        body: &agent.body,
-                        road,
-                        off_network: agent.off_network,
-                        destination: DestinationStatus {
-                            on_final_edge: agent.road_id == final_edge,
-                            remaining_on_final_lane: remaining,
-                            road: dest_road,
-                        },
-                        collided: self.collisions.contains(&id.0),
-                        obstacles: &self.world.obstacles,
-                        toll,
-                        episode_step: step,
-                        agent_steps: agent.steps,
-                    },
-                )
+                detect_outcome(&self.rules, &inputs)
             };
             let r = step_reward(
                 &self.reward,
@@ -1021,8 +1028,21 @@ impl SumoCore {
                 a.last_observation.clone_from(&self.scratch_obs);
             }
             let mut info = AgentInfo::default();
-            if let Some(i) = poses.iter().position(|p| p.id == *id) {
-                self.finder.neighbours_of(&poses, i, &mut info.neighbours);
+            match poses.iter().position(|p| p.id == *id) {
+                Some(i) => self.finder.neighbours_of(&poses, i, &mut info.neighbours),
+                None => {
+                    // An agent that finished in this step: its final view's neighbours are
+                    // the live agents around it (team critics bootstrap from them).
+                    let mut with_ego = poses.clone();
+                    with_ego.push(AgentPose {
+                        id: id.clone(),
+                        position: centre,
+                        heading,
+                    });
+                    let ego = with_ego.len() - 1;
+                    self.finder
+                        .neighbours_of(&with_ego, ego, &mut info.neighbours);
+                }
             }
             infos.insert(id.clone(), info);
         }
