@@ -1,4 +1,5 @@
-//! The TraCI client against real SUMO 1.15 processes (each test starts its own on a free port).
+//! The TraCI client against real SUMO processes (each test starts its own): Debian's 1.15,
+//! or the one `$SUMO_BINARY` names (CI's second pass: 1.28 from PyPI).
 mod common;
 
 use common::Scenario;
@@ -24,9 +25,17 @@ async fn step(client: &mut TraciClient) {
 async fn launch_checks_the_api_version_and_close_ends_sumo() {
     let sc = Scenario::new(200.0, 3, "");
     let client = sc.launch(&[]).await;
-    assert_eq!(client.version().api, 20);
+    // The API version and the server string of the SUMO under test, as its --version says.
+    let version = common::sumo_version();
+    if let Some(api) = common::expected_api_version(version) {
+        assert_eq!(client.version().api, api, "{:?}", client.version());
+    }
+    let (major, minor, patch) = version;
     assert!(
-        client.version().server.contains("SUMO 1.15"),
+        client
+            .version()
+            .server
+            .contains(&format!("SUMO {major}.{minor}.{patch}")),
         "{:?}",
         client.version()
     );
@@ -563,6 +572,41 @@ async fn sumo_killed_mid_run_is_a_connection_lost_error_quickly() {
     assert!(c.simulation_time().await.unwrap_err().is_connection_lost());
 }
 
+/// SUMO echoes every rejected command on its stderr ("Answered with error to command ...");
+/// after a kill -9 that is noise, not the cause: the error names the signal, in one line.
+#[tokio::test]
+async fn a_sumo_killed_by_a_signal_is_named_so_without_its_stderr() {
+    let sc = Scenario::new(200.0, 1, "");
+    let mut c = sc.launch(&[]).await;
+    for i in 0..20 {
+        let err = c
+            .get(vehicle::SPEED, &format!("ghost{i}"))
+            .await
+            .unwrap_err();
+        assert!(err.is_command_failed(), "{err}");
+    }
+    let pid = c.process().unwrap().pid();
+    std::process::Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .unwrap();
+    let err = c.simulation_step().await.unwrap_err();
+    let text = err.to_string();
+    assert!(err.is_connection_lost(), "{text}");
+    assert!(
+        text.contains("SUMO was killed by signal 9 (SIGKILL)"),
+        "{text}"
+    );
+    assert_eq!(text.lines().count(), 1, "{text}");
+    // The next call says it failed earlier, once, without SUMO's stderr again.
+    let again = c.simulation_time().await.unwrap_err().to_string();
+    assert!(
+        again.contains("failed earlier") && again.contains("SIGKILL"),
+        "{again}"
+    );
+    assert_eq!(again.lines().count(), 1, "{again}");
+}
+
 #[tokio::test]
 async fn a_hung_sumo_times_out() {
     let sc = Scenario::new(200.0, 1, "");
@@ -603,7 +647,11 @@ async fn a_missing_sumo_binary_is_a_clear_error() {
 #[tokio::test]
 async fn a_bad_net_file_reports_sumos_stderr() {
     let sc = Scenario::new(200.0, 1, "");
-    std::fs::write(sc.path("net.net.xml"), "<net><broken").unwrap();
+    // A net cut in the middle of a tag (SUMO 1.28 crashes on "<net><broken", a start tag
+    // cut at end of input; both 1.15 and 1.28 report this cut).
+    let net = std::fs::read_to_string(sc.path("net.net.xml")).unwrap();
+    let cut = net.find("<edge ").expect("an edge") + "<edge id".len();
+    std::fs::write(sc.path("net.net.xml"), format!("{}=x y", &net[..cut])).unwrap();
     let err = TraciClient::launch(&sc.options(&[])).await.unwrap_err();
     assert!(matches!(err, TraciError::Launch { .. }), "{err}");
     assert!(err.stderr_tail().unwrap().contains("Error"), "{err}");
@@ -613,7 +661,8 @@ async fn a_bad_net_file_reports_sumos_stderr() {
 async fn several_clients_step_concurrently() {
     let sc = Scenario::new(200.0, 1, "");
     let (mut a, mut b) = tokio::join!(sc.launch(&[]), sc.launch(&[]));
-    assert_ne!(a.process().unwrap().port(), b.process().unwrap().port());
+    // Two SUMOs (each in a network namespace of its own, so their ports may even be equal).
+    assert_ne!(a.process().unwrap().pid(), b.process().unwrap().pid());
     let (ta, tb) = tokio::join!(twenty_steps(&mut a), twenty_steps(&mut b));
     assert!((ta - 2.0).abs() < 1e-9 && (tb - 2.0).abs() < 1e-9);
 }

@@ -228,9 +228,8 @@ fn find_net(
 ) -> anyhow::Result<Option<Network>> {
     if let Some(given) = given {
         let path = &super::net_arg::net_file(given)?;
-        return Network::read(path)
-            .map(Some)
-            .with_context(|| format!("reading the network {}", path.display()));
+        // The error names the network already.
+        return Ok(Some(Network::read(path)?));
     }
     let Some(name) = from_header else {
         return Ok(None);

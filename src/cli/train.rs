@@ -30,17 +30,29 @@ pub struct ConfigArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Environment steps to train for (overrides run.steps).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<u64>)]
     pub steps: Option<u64>,
     /// Seed (overrides learn.seed).
     #[arg(long)]
     pub seed: Option<u64>,
     /// Environments stepped side by side (overrides run.envs).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     pub envs: Option<usize>,
     /// Number of agents (overrides env.agents).
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one::<usize>)]
     pub agents: Option<usize>,
+}
+
+/// A count flag: 0 is refused by the flag's own name, not later as a config key.
+fn at_least_one<T>(s: &str) -> Result<T, String>
+where
+    T: std::str::FromStr<Err = std::num::ParseIntError> + PartialEq + From<u8>,
+{
+    match s.parse::<T>() {
+        Ok(n) if n == T::from(0) => Err("must be at least 1".to_string()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 impl ConfigArgs {
@@ -158,18 +170,33 @@ fn start(args: &TrainArgs) -> anyhow::Result<TrainSession<factory::AnyEnv>> {
         None => default_run_dir(&config),
     };
     let dir = RunDir::create(&out)?;
-    Ok(TrainSession::start(dir, config, envs)?)
+    let lock = dir.lock()?;
+    if dir.is_unfinished() {
+        eprintln!(
+            "note: {} holds a run that stopped before its first checkpoint; starting it over",
+            out.display()
+        );
+    }
+    Ok(TrainSession::start_locked(dir, lock, config, envs)?)
 }
 
 fn resume(run: &Path, steps: Option<u64>) -> anyhow::Result<TrainSession<factory::AnyEnv>> {
     let dir = RunDir::open(run)?;
+    let lock = dir.lock()?;
     let mut config = dir.read_config()?;
-    dir.require_last_checkpoint()?;
+    if dir.is_unfinished() {
+        eprintln!(
+            "note: {} stopped before its first checkpoint; nothing to resume, starting it over",
+            run.display()
+        );
+    } else {
+        dir.require_last_checkpoint()?;
+    }
     if let Some(steps) = steps {
         config.run.steps = steps;
     }
     let envs = build_envs(&config.env_spec(), config.run.envs)?;
-    Ok(TrainSession::resume(dir, config, envs)?)
+    Ok(TrainSession::resume_locked(dir, lock, config, envs)?)
 }
 
 fn default_run_dir(config: &RunConfig) -> PathBuf {
