@@ -212,7 +212,7 @@ fn clip(a: Action) -> Action {
     [a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0)]
 }
 
-fn trajectory<'r>(rollout: &'r Rollout, code: usize) -> &'r Trajectory {
+fn trajectory(rollout: &Rollout, code: usize) -> &Trajectory {
     let found: Vec<&Trajectory> = rollout
         .trajectories
         .iter()
