@@ -299,3 +299,51 @@ fn following_the_lane_is_never_out_of_road() {
         );
     }
 }
+
+/// Every agent starts in a lane that leads to its destination, at reset and at respawn: a
+/// car in the other lane would be stopped by SUMO at the junction's mouth (no connection,
+/// lane changing off), and the cars behind it ran into it.
+#[test]
+fn agents_start_in_a_lane_that_leads_to_their_destination() {
+    let scenario = traco_sumo::scenario::Scenario::load(Path::new(NET), None).unwrap();
+    let mut env = SumoEnv::new(SumoEnvConfig::for_net(NET)).unwrap();
+    let mut checked = std::collections::HashSet::new();
+    let (mut wrong, mut right) = (0, 0);
+    for seed in [1_000_000, 1_000_001] {
+        env.reset(seed).unwrap();
+        for step in 0..200 {
+            for id in env.agents() {
+                if !checked.insert((seed, id.clone())) {
+                    continue;
+                }
+                let a = env.core().agent(&id).unwrap();
+                let road = &scenario.spawn_roads[a.route.0];
+                let edges = &road.destinations[a.route.1].route.edges;
+                if scenario
+                    .network
+                    .lane_follows_route(edges, a.lane_index as u32)
+                {
+                    right += 1;
+                } else {
+                    wrong += 1;
+                }
+            }
+            let idle: BTreeMap<AgentId, Action> = env
+                .agents()
+                .into_iter()
+                .map(|id| (id, [1.0, 0.0]))
+                .collect();
+            if !env.core().is_running() || step == 199 {
+                break;
+            }
+            env.step(&idle).unwrap();
+        }
+    }
+    assert!(right > 60, "only {right} agents checked");
+    assert_eq!(
+        wrong,
+        0,
+        "{wrong} of {} agents in a lane that does not lead to their destination",
+        wrong + right
+    );
+}

@@ -132,3 +132,33 @@ fn intersection_has_2_lane_60_m_arms_and_u_turns() {
         .iter()
         .any(|j| j.id == "c" && j.kind == "unregulated"));
 }
+
+/// SUMO stops a car at the end of a lane with no connection to its route's next edge (lane
+/// changing is the agent's, SUMO's is off): on the intersection the right lane leads right
+/// and straight on, the left lane straight on, left and back.
+#[test]
+fn intersection_lanes_lead_to_their_own_turns_only() {
+    let s = load(ScenarioKind::Intersection);
+    let route = |to: &str| vec!["n_in".to_string(), to.to_string()];
+    let net = &s.network;
+    // Driving south from the north arm: west is a right turn, east a left one.
+    assert!(net.lane_follows_route(&route("w_out"), 0));
+    assert!(net.lane_follows_route(&route("s_out"), 0));
+    assert!(!net.lane_follows_route(&route("e_out"), 0));
+    assert!(!net.lane_follows_route(&route("n_out"), 0));
+    assert!(!net.lane_follows_route(&route("w_out"), 1));
+    assert!(net.lane_follows_route(&route("s_out"), 1));
+    assert!(net.lane_follows_route(&route("e_out"), 1));
+    assert!(net.lane_follows_route(&route("n_out"), 1));
+    // Every spawn road still reaches every destination from one of its lanes.
+    for road in &s.spawn_roads {
+        for d in &road.destinations {
+            assert!(
+                (0..2).any(|l| net.lane_follows_route(&d.route.edges, l)),
+                "{} -> {}",
+                road.edge,
+                d.edge
+            );
+        }
+    }
+}

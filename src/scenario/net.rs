@@ -159,6 +159,29 @@ impl Network {
     }
 
     /// The lanes and bounds of all normal and internal lanes: the drawable extent.
+    /// Whether a car on lane `from_lane` of `edges[0]` can drive the whole route by
+    /// following lanes, without a lane change: SUMO stops a car at the end of a lane that has
+    /// no connection to its route's next edge (our agents drive with SUMO's lane changing
+    /// off), so such a car stands at the junction's mouth until it steers into another lane.
+    pub fn lane_follows_route(&self, edges: &[String], from_lane: u32) -> bool {
+        let mut lanes = vec![from_lane];
+        for pair in edges.windows(2) {
+            let mut next: Vec<u32> = self
+                .connections
+                .iter()
+                .filter(|c| c.from == pair[0] && c.to == pair[1] && lanes.contains(&c.from_lane))
+                .map(|c| c.to_lane)
+                .collect();
+            next.sort_unstable();
+            next.dedup();
+            if next.is_empty() {
+                return false;
+            }
+            lanes = next;
+        }
+        true
+    }
+
     pub fn bounds(&self) -> Option<(Point, Point)> {
         let points = self
             .edges

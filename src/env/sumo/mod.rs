@@ -550,7 +550,13 @@ impl SumoCore {
             return Ok(false);
         }
         let dests = &self.scenario.spawn_roads[road].destinations;
-        let free: Vec<usize> = (0..dests.len())
+        // Only destinations this lane leads to: a car in a lane without a connection to its
+        // next edge is stopped by SUMO at the junction's mouth (lane changing is ours, and
+        // off), where the cars behind it ran into it.
+        let free: Vec<usize> = slot
+            .destinations
+            .iter()
+            .copied()
             .filter(
                 |&d| match self.spawner.space_of_destination(&dests[d].edge) {
                     Some(s) => !taken.contains(s) && slot.space.as_deref() != Some(s),

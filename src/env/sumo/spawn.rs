@@ -31,6 +31,9 @@ pub struct Slot {
     pub area: OrientedRect,
     /// The parking space this slot lies in, if any.
     pub space: Option<String>,
+    /// The road's destinations (indices) a car starting here reaches by following lanes;
+    /// all of them when none is (the net then needs a lane change on every route).
+    pub destinations: Vec<usize>,
 }
 
 /// Where one new agent goes.
@@ -62,7 +65,16 @@ impl Spawner {
     pub fn new(scenario: &Scenario) -> Result<Spawner, EnvError> {
         let mut slots = Vec::new();
         for (r, road) in scenario.spawn_roads.iter().enumerate() {
+            let all: Vec<usize> = (0..road.destinations.len()).collect();
             for s in &road.slots {
+                let reachable: Vec<usize> = all
+                    .iter()
+                    .copied()
+                    .filter(|&d| {
+                        let edges = &road.destinations[d].route.edges;
+                        scenario.network.lane_follows_route(edges, s.lane_index)
+                    })
+                    .collect();
                 let area = OrientedRect::new(
                     Point2::new(s.rect.centre.x, s.rect.centre.y),
                     s.rect.heading,
@@ -79,6 +91,11 @@ impl Spawner {
                     end: s.end,
                     area,
                     space: road.parking_space.clone(),
+                    destinations: if reachable.is_empty() {
+                        all.clone()
+                    } else {
+                        reachable
+                    },
                 });
             }
         }
