@@ -1,9 +1,14 @@
 #!/usr/bin/env python3
-"""Prints the tables of docs/results.md's section for commit c6487d8 from the eval JSON files
-in this folder (nothing typed by hand): python3 docs/results/c6487d8/tables.py"""
-import glob, json, os, statistics
+"""Prints a results table per scenario from the eval JSON files of run folders (nothing typed
+by hand): python3 docs/results/tables.py FOLDER [FOLDER ...]
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+A run folder is FOLDER/<scenario>-<algo>-s<seed>/ with its eval-last-s1000000.json and at
+most one eval-iter-*.json (the checkpoint the training-log rule picked); baselines are
+FOLDER/baselines/<scenario>-<name>.json. Mean and std are over seeds (one value per seed:
+its mean over the evaluation episodes); a baseline shows its mean and std over episodes."""
+import glob, json, os, statistics, sys
+
+FOLDERS = [os.path.abspath(f) for f in sys.argv[1:]] or [os.path.dirname(os.path.abspath(__file__))]
 
 
 def result(path):
@@ -40,20 +45,21 @@ def section(scenario, runs, baselines):
               f"{fmt_seeds([r[2] for r in rows])} | {sum(r[3] for r in rows)} | {sum(r[4] for r in rows)} | "
               f"{sum(r[5] for r in rows)} | {', '.join(f'{s:.3f}' for s in succ)} |")
     for b in baselines:
-        f = f"{HERE}/baselines/{scenario}-{b}.json"
-        if os.path.exists(f):
+        for f in [f"{h}/baselines/{scenario}-{b}.json" for h in FOLDERS]:
+            if not os.path.exists(f):
+                continue
             r = result(f)
             print(f"| `{b.replace('-', ':')}` baseline | - | {r['success_rate']['mean']:.3f} ± {r['success_rate']['std']:.3f} (episodes) | "
                   f"{r['safety']['mean']:.3f} | {r['efficiency']['mean']:.4f} | {r['spawned']} | {r['crashes']} | {r['out_of_road']} | |")
 
 
 def runs_of(pattern):
-    return sorted(d for d in glob.glob(f"{HERE}/{pattern}") if os.path.isdir(d))
+    return sorted(d for h in FOLDERS for d in glob.glob(f"{h}/{pattern}") if os.path.isdir(d))
 
 
 for scenario in ["intersection", "bottleneck", "tollgate", "parking"]:
     entries = []
-    for algo in ["ippo", "ippo-ent01", "traco", "traco-nocaf"]:
+    for algo in ["ippo", "traco", "traco-nocaf"]:
         dirs = runs_of(f"{scenario}-{algo}-s[0-9]")
         if not dirs:
             continue
@@ -63,4 +69,6 @@ for scenario in ["intersection", "bottleneck", "tollgate", "parking"]:
         k = "/".join(f"{x // 1000}k" for x in steps)
         entries.append((f"{algo}, last checkpoint ({k} steps)", last))
         entries.append((f"{algo}, best by training log", best))
+        at100k = [f"{d}/eval-100k-s1000000.json" for d in dirs if os.path.exists(f"{d}/eval-100k-s1000000.json")]
+        entries.append((f"{algo}, checkpoint at 100k steps", at100k))
     section(scenario, entries, ["random", "idle", "cruise-4"])
