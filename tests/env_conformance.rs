@@ -5,7 +5,7 @@ use traco_sumo::env::api::ParallelEnv;
 use traco_sumo::env::conformance::{check_parallel_env, ConformanceConfig};
 use traco_sumo::env::sumo::{SumoEnv, SumoEnvConfig};
 
-fn check(net: &str, num_agents: Option<usize>, expected_size: usize) {
+fn check(net: &str, num_agents: Option<usize>, expected_size: usize, max_steps: usize) {
     let mut config = SumoEnvConfig::for_net(net);
     config.num_agents = num_agents;
     let mut env = SumoEnv::new(config).unwrap();
@@ -18,7 +18,7 @@ fn check(net: &str, num_agents: Option<usize>, expected_size: usize) {
             // Long enough for random actions to finish agents on every net (since cars
             // move sideways only while moving forwards, 60 steps finished none on the
             // bottleneck).
-            max_steps: 200,
+            max_steps,
         },
     )
     .unwrap_or_else(|e| panic!("{net}: {e}"));
@@ -39,22 +39,22 @@ fn check(net: &str, num_agents: Option<usize>, expected_size: usize) {
 
 #[test]
 fn tollgate_conforms() {
-    check("sumo_nets/tollgate.net.xml", None, 156);
+    check("sumo_nets/tollgate.net.xml", None, 156, 200);
 }
 
 #[test]
 fn bottleneck_conforms() {
-    check("sumo_nets/bottleneck.net.xml", None, 96);
+    check("sumo_nets/bottleneck.net.xml", None, 96, 200);
 }
 
 #[test]
 fn intersection_conforms() {
-    check("sumo_nets/intersection.net.xml", None, 91);
+    check("sumo_nets/intersection.net.xml", None, 91, 200);
 }
 
 #[test]
 fn parking_conforms() {
-    check("sumo_nets/parking.net.xml", None, 91);
+    check("sumo_nets/parking.net.xml", None, 91, 200);
 }
 
 #[test]
@@ -85,5 +85,7 @@ fn generic_grid_conforms() {
         .status()
         .unwrap();
     assert!(status.success());
-    check(net.to_str().unwrap(), Some(6), 91);
+    // Six cars on a grid of 80 m blocks under random actions: with SUMO 1.28 none of them
+    // had left the road or arrived after 200 steps (seed 3), with 1.15 some had.
+    check(net.to_str().unwrap(), Some(6), 91, 1000);
 }
