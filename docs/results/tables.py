@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Prints a results table per scenario from the eval JSON files of run folders (nothing typed
-by hand): python3 docs/results/tables.py FOLDER [FOLDER ...]
+by hand): python3 docs/results/tables.py FOLDER [FOLDER ...]; or one row per
+'LABEL=GLOB' argument (mean ± std over the matching eval JSON files).
 
 A run folder is FOLDER/<scenario>-<algo>-s<seed>/ with its eval-last-s1000000.json and at
 most one eval-iter-*.json (the checkpoint the training-log rule picked); baselines are
@@ -8,7 +9,8 @@ FOLDER/baselines/<scenario>-<name>.json. Mean and std are over seeds (one value 
 its mean over the evaluation episodes); a baseline shows its mean and std over episodes."""
 import glob, json, os, statistics, sys
 
-FOLDERS = [os.path.abspath(f) for f in sys.argv[1:]] or [os.path.dirname(os.path.abspath(__file__))]
+ROWS = [a for a in sys.argv[1:] if "=" in a]
+FOLDERS = [os.path.abspath(f) for f in sys.argv[1:] if "=" not in f]
 
 
 def result(path):
@@ -56,6 +58,25 @@ def section(scenario, runs, baselines):
 def runs_of(pattern):
     return sorted(d for h in FOLDERS for d in glob.glob(f"{h}/{pattern}") if os.path.isdir(d))
 
+
+def rows_table(rows):
+    """`python3 tables.py 'LABEL=GLOB' ...`: one row per label, mean ± std over the files."""
+    print("| try | files (seeds) | success (mean ± std over seeds) | safety | crashes / spawned | per file (success) |")
+    print("|---|---|---|---|---|---|")
+    for arg in rows:
+        label, pattern = arg.split("=", 1)
+        files = sorted(glob.glob(pattern))
+        rs = [row_of(result(f)) for f in files]
+        if not rs:
+            print(f"| {label} | 0 | - | - | - | |")
+            continue
+        print(f"| {label} | {len(rs)} | {fmt_seeds([r[0] for r in rs])} | {fmt_seeds([r[1] for r in rs])} | "
+              f"{sum(r[4] for r in rs) / sum(r[3] for r in rs):.2f} | {', '.join(f'{r[0]:.3f}' for r in rs)} |")
+
+
+if ROWS:
+    rows_table(ROWS)
+    sys.exit(0)
 
 for scenario in ["intersection", "bottleneck", "tollgate", "parking"]:
     entries = []
