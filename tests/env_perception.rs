@@ -311,7 +311,8 @@ fn agents_start_in_a_lane_that_leads_to_their_destination() {
     let (mut wrong, mut right) = (0, 0);
     for seed in [1_000_000, 1_000_001] {
         env.reset(seed).unwrap();
-        for step in 0..200 {
+        // 200 steps at full throttle: the reset's agents and the first respawns.
+        for _ in 0..200 {
             for id in env.agents() {
                 if !checked.insert((seed, id.clone())) {
                     continue;
@@ -328,15 +329,15 @@ fn agents_start_in_a_lane_that_leads_to_their_destination() {
                     wrong += 1;
                 }
             }
-            let idle: BTreeMap<AgentId, Action> = env
+            if !env.core().is_running() {
+                break;
+            }
+            let full_throttle: BTreeMap<AgentId, Action> = env
                 .agents()
                 .into_iter()
                 .map(|id| (id, [1.0, 0.0]))
                 .collect();
-            if !env.core().is_running() || step == 199 {
-                break;
-            }
-            env.step(&idle).unwrap();
+            env.step(&full_throttle).unwrap();
         }
     }
     assert!(right > 60, "only {right} agents checked");

@@ -3,7 +3,7 @@
 what (the nearest car at the crash step: same direction, crossing or opposite; standing or
 moving), from a trace and outcome file written by `traco-sumo export-fcd`"""
 import csv, sys, math, xml.etree.ElementTree as ET
-from collections import Counter, defaultdict
+from collections import Counter
 trace, outc = sys.argv[1], sys.argv[2]
 out = {r["vehicle_id"]: r for r in csv.DictReader(open(outc))}
 frames = {}

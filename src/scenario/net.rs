@@ -160,9 +160,8 @@ impl Network {
 
     /// The lanes and bounds of all normal and internal lanes: the drawable extent.
     /// Whether a car on lane `from_lane` of `edges[0]` can drive the whole route by
-    /// following lanes, without a lane change: SUMO stops a car at the end of a lane that has
-    /// no connection to its route's next edge (our agents drive with SUMO's lane changing
-    /// off), so such a car stands at the junction's mouth until it steers into another lane.
+    /// following lane connections alone, without a lane change (SUMO stops a car at the end
+    /// of a lane with no connection to its route's next edge).
     pub fn lane_follows_route(&self, edges: &[String], from_lane: u32) -> bool {
         let mut lanes = vec![from_lane];
         for pair in edges.windows(2) {

@@ -32,7 +32,9 @@ pub struct Slot {
     /// The parking space this slot lies in, if any.
     pub space: Option<String>,
     /// The road's destinations (indices) a car starting here reaches by following lanes;
-    /// all of them when none is (the net then needs a lane change on every route).
+    /// all of them when none is (the net then needs a lane change on every route). Our
+    /// agents drive with SUMO's lane changing off, so a car sent elsewhere would stand at
+    /// the end of its lane until it steers into another one.
     pub destinations: Vec<usize>,
 }
 
