@@ -105,14 +105,7 @@ pub fn band_chart(
     draw_atomically(path, |tmp, text| {
         let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(e)?;
-        let mut builder = ChartBuilder::on(&root);
-        builder
-            .margin(16)
-            .x_label_area_size(if text { 45 } else { 5 })
-            .y_label_area_size(if text { 65 } else { 5 });
-        if text {
-            builder.caption(title, ("sans-serif", 22));
-        }
+        let mut builder = framed(&root, title, text, 45);
         let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?;
         let mut mesh = chart.configure_mesh();
         if text {
@@ -304,14 +297,7 @@ pub fn grouped_bars(
     draw_atomically(path, |tmp, text| {
         let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(e)?;
-        let mut builder = ChartBuilder::on(&root);
-        builder
-            .margin(16)
-            .x_label_area_size(if text { 20 } else { 5 })
-            .y_label_area_size(if text { 65 } else { 5 });
-        if text {
-            builder.caption(title, ("sans-serif", 22));
-        }
+        let mut builder = framed(&root, title, text, 20);
         let mut chart = builder.build_cartesian_2d(0.0..g, y0..y1).map_err(e)?;
         let mut mesh = chart.configure_mesh();
         mesh.disable_x_mesh().x_labels(0);
@@ -370,4 +356,23 @@ pub fn grouped_bars(
         }
         root.present().map_err(e)
     })
+}
+
+/// A single chart's frame: margins, label areas (narrow when the picture has no text) and
+/// the title.
+fn framed<'a, 'b, DB: DrawingBackend>(
+    root: &'a DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    text: bool,
+    x_label_area: u32,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .margin(16)
+        .x_label_area_size(if text { x_label_area } else { 5 })
+        .y_label_area_size(if text { 65 } else { 5 });
+    if text {
+        builder.caption(title, ("sans-serif", 22));
+    }
+    builder
 }
