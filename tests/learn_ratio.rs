@@ -8,7 +8,9 @@
 //! Each update here is a single minibatch (one epoch, a minibatch as large as the batch),
 //! so the update's KL diagnostics are those of its first minibatch; the learning rate is
 //! not zero, so the weights move between updates and later updates check that acting used
-//! the current weights.
+//! the current weights. That holds with `learn.overlap` off (collect, then update); with it
+//! on, a batch is collected by the weights from before the previous update, so only the
+//! first update sees ratio 1 and every later one sees the lag (the last test).
 
 mod learning;
 
@@ -33,6 +35,7 @@ fn config(algorithm: AlgorithmName) -> LearnConfig {
     c.ppo.epochs = 1;
     // Orders held over several steps and across rollout boundaries.
     c.traco.order_interval = 3;
+    c.overlap = false;
     c
 }
 
@@ -90,4 +93,42 @@ fn traco_ratio_is_one_on_the_first_minibatch() {
 #[test]
 fn traco_nocaf_ratio_is_one_on_the_first_minibatch() {
     check(AlgorithmName::TracoNocaf, 1, 4);
+}
+
+/// Overlapped sampling: the first update trains on a batch of the initial weights (ratio
+/// 1), each later one on a batch collected while the previous update ran, by the weights
+/// from before it, so its first minibatch already differs from the behaviour policy; the
+/// rows count only the batches trained on.
+#[test]
+fn with_overlap_later_updates_train_on_a_batch_one_update_behind() {
+    for algorithm in [AlgorithmName::Ippo, AlgorithmName::Traco] {
+        let mut c = config(algorithm);
+        c.overlap = true;
+        let mut trainer = {
+            let _guard = learning::TORCH_RNG
+                .lock()
+                .unwrap_or_else(|e| e.into_inner());
+            Trainer::new(SyntheticTrack::new(SyntheticConfig::default()), c).unwrap()
+        };
+        let rows = trainer.train(4, &mut |_| {}).unwrap();
+        assert!(
+            rows[0].kl.abs() < 1e-10,
+            "{algorithm}: first update KL {:e}",
+            rows[0].kl
+        );
+        for r in &rows[1..] {
+            assert!(
+                r.kl > 1e-8,
+                "{algorithm}, update {}: KL {:e}: the batch was not one update behind",
+                r.iteration,
+                r.kl
+            );
+        }
+        // Four batches trained on (a fifth is in flight and not counted).
+        let trained: u64 = rows.last().unwrap().agent_steps;
+        assert!(
+            (4 * 300..5 * 300).contains(&trained),
+            "{algorithm}: {trained} agent-steps counted"
+        );
+    }
 }

@@ -1,7 +1,8 @@
 //! Resume semantics: a run checkpointed after N iterations and resumed for N more gives the
 //! same rows and weights as a run of 2N iterations that abandons its episodes at N (which
 //! is what a resume does: a simulator's mid-episode state cannot be saved), for one env and
-//! for K envs side by side.
+//! for K envs side by side; with overlapped sampling (`learn.overlap`, the batch in flight
+//! is dropped at N by both) and without.
 
 use traco_sumo::env::synthetic::{SyntheticConfig, SyntheticTrack};
 use traco_sumo::learn::config::BatchUnit;
@@ -61,10 +62,20 @@ fn weights(t: &Trainer<SyntheticTrack>) -> Vec<(String, Vec<f32>)> {
 static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn check(algorithm: AlgorithmName, k: usize) {
+    for overlap in [false, true] {
+        check_mode(algorithm, k, overlap);
+    }
+}
+
+fn check_mode(algorithm: AlgorithmName, k: usize, overlap: bool) {
     const N: u64 = 3;
     let _guard = TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let ckpt = dir.path().join("last.ckpt");
+    let config = |algorithm| LearnConfig {
+        overlap,
+        ..config(algorithm)
+    };
 
     let mut straight = Trainer::with_envs(envs(k), config(algorithm)).unwrap();
     let mut rows_a = straight.train(N, &mut |_| {}).unwrap();
@@ -84,12 +95,12 @@ fn check(algorithm: AlgorithmName, k: usize) {
     assert_eq!(
         strip(&rows_a),
         strip(&rows_b),
-        "{algorithm}, {k} env(s): rows"
+        "{algorithm}, {k} env(s), overlap {overlap}: rows"
     );
     assert_eq!(
         weights(&straight),
         weights(&resumed),
-        "{algorithm}, {k} env(s): weights"
+        "{algorithm}, {k} env(s), overlap {overlap}: weights"
     );
     assert_eq!(straight.checkpoint_meta(), resumed.checkpoint_meta());
 }

@@ -264,6 +264,113 @@ pub fn neighbour_tensors(
     }
 }
 
+/// A batch of neighbourhoods as rows of a table of distinct observations, for the
+/// coordinator's attention: a neighbour's observation is some agent's own observation at
+/// that step, so across a batch the same vectors recur up to `max_neighbours` times. The
+/// attention projects each distinct vector once and gathers the projections per slot
+/// ([`super::nets::CrossAttention::forward_table`]) instead of projecting `[N, M]` padded
+/// tokens; the result equals the dense path's ([`neighbour_tensors`]).
+#[derive(Debug)]
+pub struct NeighbourTable {
+    /// `[U, D]` the distinct neighbour observations; row 0 is zeros (padding points there).
+    pub observations: Tensor,
+    /// `[N, M]` (int64) the row of `observations` in each slot; 0 in padding.
+    pub index: Tensor,
+    /// `[N, M, 2]` relative position / radius; zeros in padding.
+    pub relative: Tensor,
+    /// `[N, M]` 1 for a real neighbour, 0 for padding.
+    pub mask: Tensor,
+}
+
+impl NeighbourTable {
+    /// The neighbourhoods at `idx` (a minibatch); the table itself is shared.
+    pub fn rows(&self, idx: &Tensor) -> Self {
+        Self {
+            observations: self.observations.shallow_clone(),
+            index: self.index.index_select(0, idx),
+            relative: self.relative.index_select(0, idx),
+            mask: self.mask.index_select(0, idx),
+        }
+    }
+}
+
+/// Builds the [`NeighbourTable`] of `states`: same neighbours in the same slots as
+/// [`neighbour_tensors`] (nearest first, within `radius`, at most `max_neighbours`), but
+/// only as many slots as the fullest neighbourhood needs (padding has zero weight, so
+/// fewer padding slots change nothing but the cost); observations equal bit for bit share
+/// a row.
+pub fn neighbour_table(
+    states: &[&AgentState],
+    obs_size: usize,
+    max_neighbours: usize,
+    radius: f32,
+) -> NeighbourTable {
+    use std::collections::hash_map::{DefaultHasher, Entry};
+    use std::collections::HashMap;
+    use std::hash::{Hash, Hasher};
+    let n = states.len();
+    let real = |s: &&AgentState| {
+        s.neighbours
+            .iter()
+            .filter(|nb| nb.distance <= radius)
+            .take(max_neighbours)
+            .count()
+    };
+    let max_neighbours = states.iter().map(real).max().unwrap_or(0);
+    let mut rows: Vec<&[f32]> = Vec::new();
+    // Hash of the bits -> rows with that hash (compared bit for bit: no false sharing).
+    let mut by_hash: HashMap<u64, Vec<i64>> = HashMap::new();
+    let mut index = vec![0i64; n * max_neighbours];
+    let mut relative = vec![0f32; n * max_neighbours * 2];
+    let mut mask = vec![0f32; n * max_neighbours];
+    let same = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+    for (i, s) in states.iter().enumerate() {
+        let real = s
+            .neighbours
+            .iter()
+            .filter(|nb| nb.distance <= radius)
+            .take(max_neighbours);
+        for (slot, nb) in real.enumerate() {
+            let mut h = DefaultHasher::new();
+            for v in &nb.obs {
+                v.to_bits().hash(&mut h);
+            }
+            let candidates = match by_hash.entry(h.finish()) {
+                Entry::Occupied(e) => e.into_mut(),
+                Entry::Vacant(e) => e.insert(Vec::new()),
+            };
+            let row = match candidates
+                .iter()
+                .find(|&&r| same(rows[r as usize - 1], &nb.obs))
+            {
+                Some(&r) => r,
+                None => {
+                    rows.push(&nb.obs);
+                    let r = rows.len() as i64; // row 0 is the padding row
+                    candidates.push(r);
+                    r
+                }
+            };
+            let at = i * max_neighbours + slot;
+            index[at] = row;
+            relative[at * 2] = nb.relative_position[0] / radius;
+            relative[at * 2 + 1] = nb.relative_position[1] / radius;
+            mask[at] = 1.0;
+        }
+    }
+    let mut table = vec![0f32; (rows.len() + 1) * obs_size];
+    for (r, obs) in rows.iter().enumerate() {
+        table[(r + 1) * obs_size..(r + 2) * obs_size].copy_from_slice(obs);
+    }
+    let (n, m) = (n as i64, max_neighbours as i64);
+    NeighbourTable {
+        observations: Tensor::of_slice(&table).reshape(&[rows.len() as i64 + 1, obs_size as i64]),
+        index: Tensor::of_slice(&index).reshape(&[n, m]),
+        relative: Tensor::of_slice(&relative).reshape(&[n, m, 2]),
+        mask: Tensor::of_slice(&mask).reshape(&[n, m]),
+    }
+}
+
 /// Rows of `t` at `idx` (a minibatch).
 pub fn rows(t: &Tensor, idx: &Tensor) -> Tensor {
     t.index_select(0, idx)

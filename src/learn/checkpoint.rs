@@ -94,6 +94,10 @@ pub struct CheckpointMeta {
     #[serde(default)]
     pub env_counters: Vec<CollectorCounters>,
     pub rng: RngState,
+    /// The update's own stream under overlapped sampling (absent in checkpoints written
+    /// before it existed: the stream then restarts from its seed).
+    #[serde(default)]
+    pub update_rng: Option<RngState>,
 }
 
 impl CheckpointMeta {

@@ -87,6 +87,13 @@ pub struct LearnConfig {
     /// libtorch intra-op threads (the machine has 2 cores shared with SUMO); 0 keeps
     /// libtorch's default.
     pub torch_threads: i32,
+    /// Collect the next batch while the learner updates on this one, on two threads, so
+    /// that both cores work (docs/learners.md "Overlapped sampling"): batch n + 1 is
+    /// collected with the weights before update n (one iteration of policy lag; PPO's
+    /// ratio uses the recorded behaviour log-probs). `false`: collect, then update, one
+    /// after the other, with no policy lag. Both modes are deterministic and resume
+    /// exactly (a resume drops the batch in flight).
+    pub overlap: bool,
     /// PPO core settings.
     pub ppo: PpoConfig,
     /// Sizes of the actor and critic networks.
@@ -107,6 +114,7 @@ impl Default for LearnConfig {
             algorithm: AlgorithmName::Ippo,
             seed: 0,
             torch_threads: 1,
+            overlap: true,
             ppo: PpoConfig::default(),
             network: NetworkConfig::default(),
             neighbourhood: NeighbourhoodConfig::default(),
@@ -313,6 +321,9 @@ pub struct TracoConfig {
     /// z = 0, so that the actor learns to act on its own observation and a(z^-) in eq. (5)
     /// is an action of the trained policy (the paper is silent; 0 turns it off).
     pub null_order_prob: f64,
+    /// Hidden widths of Q_tot's head on the team critic's shared trunk (V_tot and Q_tot
+    /// share the trunk over the domain; the head takes [trunk features, a_i, mean a_-i]).
+    pub q_head_hidden: Vec<i64>,
 }
 
 impl Default for TracoConfig {
@@ -325,6 +336,7 @@ impl Default for TracoConfig {
             order_interval: 1,
             order_ascent_coef: 0.1,
             null_order_prob: 0.1,
+            q_head_hidden: vec![64],
         }
     }
 }
@@ -460,6 +472,12 @@ impl LearnConfig {
             format!(
                 "traco.null_order_prob must be in [0, 1), got {}",
                 t.null_order_prob
+            )
+        })?;
+        check(t.q_head_hidden.iter().all(|&h| h > 0), || {
+            format!(
+                "traco.q_head_hidden must be positive widths, got {:?}",
+                t.q_head_hidden
             )
         })?;
         if self.algorithm == AlgorithmName::TracoNocaf {

@@ -187,6 +187,10 @@ pub trait Learner {
     /// Forgets all per-agent memory (a new episode reuses agent ids).
     fn episode_reset(&mut self);
 
+    /// The weights changed under the agents (an update, or new weights copied in): drop
+    /// per-agent memory that the old weights produced (TraCo's held orders).
+    fn policy_changed(&mut self) {}
+
     /// One training iteration over a rollout: advantages, then PPO epochs.
     fn update(
         &mut self,
@@ -212,7 +216,7 @@ pub struct Model {
 pub fn build_learner(
     config: &LearnConfig,
     obs_size: usize,
-) -> Result<Box<dyn Learner>, LearnError> {
+) -> Result<Box<dyn Learner + Send>, LearnError> {
     let config = config.clone().resolve()?;
     tch::manual_seed(config.seed as i64);
     if config.torch_threads > 0 {

@@ -7,6 +7,8 @@
 use tch::nn::{self, Init, LinearConfig, Module};
 use tch::{Kind, Tensor};
 
+use super::buffer::NeighbourTable;
+
 /// A linear layer with CleanRL's initialisation: orthogonal weights with `gain`, zero bias.
 pub fn linear(p: nn::Path, input: i64, output: i64, gain: f64) -> nn::Linear {
     nn::linear(
@@ -115,46 +117,73 @@ impl CrossAttention {
         tokens: &Tensor,
         mask: &Tensor,
     ) -> (Tensor, Tensor) {
-        let n = query.size()[0];
-        let m = tokens.size()[1];
-        let dh = self.dim / self.heads;
-        let empty = |slot: &Tensor| {
-            slot.reshape(&[1, 1, self.dim])
-                .expand(&[n, 1, self.dim], false)
-        };
-        // [N, M + 1, dim] with the empty slot last.
-        let keys = Tensor::cat(&[self.key.forward(tokens), empty(&self.empty_key)], 1);
-        let values = Tensor::cat(&[self.value.forward(tokens), empty(&self.empty_value)], 1);
-        let split =
-            |t: Tensor, len: i64| t.reshape(&[n, len, self.heads, dh]).permute(&[0, 2, 1, 3]);
-        let q = split(self.query.forward(query).reshape(&[n, 1, self.dim]), 1); // [N,H,1,dh]
-        let k = split(keys, m + 1); // [N,H,M+1,dh]
-        let v = split(values, m + 1);
-        let scores = q.matmul(&k.transpose(-2, -1)) / (dh as f64).sqrt(); // [N,H,1,M+1]
-        let valid = Tensor::cat(
-            &[
-                mask.to_kind(Kind::Float),
-                Tensor::ones(&[n, 1], (Kind::Float, mask.device())),
-            ],
-            1,
-        );
-        let padding = valid.eq(0.0).reshape(&[n, 1, 1, m + 1]);
-        let weights = scores
-            .masked_fill(&padding, f64::NEG_INFINITY)
-            .softmax(-1, Kind::Float);
-        let attended = weights
-            .matmul(&v)
-            .permute(&[0, 2, 1, 3])
-            .reshape(&[n, self.dim]);
-        (
-            self.out.forward(&attended),
-            weights.reshape(&[n, self.heads, m + 1]),
+        self.attend(
+            query,
+            self.key.forward(tokens),
+            self.value.forward(tokens),
+            mask,
         )
     }
 
     /// See [`CrossAttention::forward_with_weights`].
     pub fn forward(&self, query: &Tensor, tokens: &Tensor, mask: &Tensor) -> Tensor {
         self.forward_with_weights(query, tokens, mask).0
+    }
+
+    /// The same attention on a [`NeighbourTable`]: a token is [o_j, p_ij], so its key is
+    /// W_o o_j + W_p p_ij + b with the key layer's own weights split by columns; W_o o_j is
+    /// computed once per distinct observation and gathered per slot. Equal to
+    /// [`CrossAttention::forward`] on the dense tokens (same parameters), at about 1/M of
+    /// the projection cost.
+    pub fn forward_table(&self, query: &Tensor, table: &NeighbourTable) -> Tensor {
+        let d = table.observations.size()[1];
+        let (n, m) = (table.index.size()[0], table.index.size()[1]);
+        let index = table.index.reshape(&[-1]);
+        let relative = table.relative.reshape(&[n * m, 2]);
+        let project = |layer: &nn::Linear| {
+            let mut of_obs = table.observations.matmul(&layer.ws.narrow(1, 0, d).tr());
+            if let Some(b) = &layer.bs {
+                of_obs += b;
+            }
+            of_obs
+                .index_select(0, &index)
+                .addmm(&relative, &layer.ws.narrow(1, d, 2).tr())
+                .reshape(&[n, m, self.dim])
+        };
+        self.attend(query, project(&self.key), project(&self.value), &table.mask)
+            .0
+    }
+
+    /// Attention of `query` over projected `keys` and `values` `[N, M, dim]`, plus the
+    /// empty slot. Heads stay in the last axes (`[N, M, H, dh]`) and the products are
+    /// broadcast multiplies and sums, not batched matmuls: with one query per agent a bmm
+    /// is N x H BLAS calls on a 1 x dh row, and permuted copies of the `[N, M, dim]`
+    /// tensors cost more than the arithmetic. The empty slot is scored on its own rather
+    /// than concatenated to every agent's keys and values.
+    fn attend(
+        &self,
+        query: &Tensor,
+        keys: Tensor,
+        values: Tensor,
+        mask: &Tensor,
+    ) -> (Tensor, Tensor) {
+        let n = query.size()[0];
+        let m = keys.size()[1];
+        let (h, dh) = (self.heads, self.dim / self.heads);
+        let q = (self.query.forward(query) / (dh as f64).sqrt()).reshape(&[n, 1, h, dh]);
+        let sum_last = |t: Tensor| t.sum_dim_intlist(&[-1i64][..], false, Kind::Float);
+        let scores = sum_last(&q * keys.reshape(&[n, m, h, dh])) // [N, M, H]
+            .masked_fill(&mask.eq(0.0).unsqueeze(-1), f64::NEG_INFINITY);
+        let empty_score = sum_last(&q * self.empty_key.reshape(&[1, 1, h, dh])); // [N, 1, H]
+        let weights = Tensor::cat(&[scores, empty_score], 1).softmax(1, Kind::Float); // [N, M+1, H]
+        let attended = (weights.narrow(1, 0, m).unsqueeze(-1) * values.reshape(&[n, m, h, dh]))
+            .sum_dim_intlist(&[1i64][..], false, Kind::Float) // [N, H, dh]
+            + weights.narrow(1, m, 1).squeeze_dim(1).unsqueeze(-1)
+                * self.empty_value.reshape(&[1, h, dh]);
+        (
+            self.out.forward(&attended.reshape(&[n, self.dim])),
+            weights.permute(&[0, 2, 1]),
+        )
     }
 }
 
@@ -239,6 +268,66 @@ mod tests {
             &Tensor::ones(&[1, 3], (Kind::Float, Device::Cpu)),
         );
         assert!(max_abs_diff(&one, &three) > 1e-4);
+    }
+
+    /// The table path (each distinct observation projected once) equals the dense path on
+    /// the same neighbourhoods, values and gradients, padding and shared neighbours included.
+    #[test]
+    fn the_table_path_equals_the_dense_path() {
+        use crate::env::api::AgentId;
+        use crate::learn::buffer::{
+            neighbour_table, neighbour_tensors, AgentState, NeighbourState,
+        };
+        let (vs, att) = setup();
+        let obs: Vec<Vec<f32>> = (0..4)
+            .map(|i| vec![0.1 * i as f32, 0.7 - 0.2 * i as f32])
+            .collect();
+        let states: Vec<AgentState> = (0..4)
+            .map(|i| AgentState {
+                obs: obs[i].clone(),
+                // Agent i sees i of the others (agent 0 none), some farther than the radius.
+                neighbours: (0..i)
+                    .map(|j| NeighbourState {
+                        id: AgentId(format!("a{j}")),
+                        obs: obs[j].clone(),
+                        relative_position: [3.0 * j as f32 - 2.0, 1.0],
+                        distance: if j == 2 { 50.0 } else { 4.0 * j as f32 + 1.0 },
+                        last_action: [0.0, 0.0],
+                    })
+                    .collect(),
+            })
+            .collect();
+        let views: Vec<&AgentState> = states.iter().collect();
+        let dense = neighbour_tensors(&views, None, 2, 3, 40.0);
+        let table = neighbour_table(&views, 2, 3, 40.0);
+        assert_eq!(
+            table.observations.size()[0],
+            3,
+            "padding row + 2 distinct neighbours"
+        );
+        let q = Tensor::randn(&[4, 3], (Kind::Float, Device::Cpu));
+        let a = att.forward(&q, &dense.tokens, &dense.mask);
+        let b = att.forward_table(&q, &table);
+        assert!(max_abs_diff(&a, &b) < 1e-5, "values differ");
+        let grads = |out: Tensor| {
+            for mut v in vs.trainable_variables() {
+                v.zero_grad();
+            }
+            (out * Tensor::arange(8, (Kind::Float, Device::Cpu)))
+                .sum(Kind::Float)
+                .backward();
+            vs.variables()
+                .into_iter()
+                .map(|(k, v)| (k, v.grad().copy()))
+                .collect::<std::collections::BTreeMap<_, _>>()
+        };
+        let (ga, gb) = (
+            grads(att.forward(&q, &dense.tokens, &dense.mask)),
+            grads(att.forward_table(&q, &table)),
+        );
+        for ((name, x), (_, y)) in ga.iter().zip(&gb) {
+            assert!(max_abs_diff(x, y) < 1e-4, "{name}: gradients differ");
+        }
     }
 
     #[test]

@@ -62,8 +62,8 @@ use tch::nn::{self, Module};
 use tch::{Device, Kind, Tensor};
 
 use super::buffer::{
-    neighbour_tensors, obs_matrix, to_vec, token_size, vector, CommonBatch, NeighbourTensors,
-    Rollout,
+    neighbour_table, neighbour_tensors, obs_matrix, to_vec, token_size, vector, CommonBatch,
+    NeighbourTable, NeighbourTensors, Rollout,
 };
 use super::config::LearnConfig;
 use super::gae::gae_batch;
@@ -165,8 +165,8 @@ impl Coordinator {
     }
 
     /// z = tanh(MLP([o, attention(o, s)])), `[N, d_z]`.
-    pub fn orders(&self, obs: &Tensor, nb: &NeighbourTensors) -> Tensor {
-        let context = self.attention.forward(obs, &nb.tokens, &nb.mask);
+    pub fn orders(&self, obs: &Tensor, nb: &NeighbourTable) -> Tensor {
+        let context = self.attention.forward_table(obs, nb);
         self.order
             .forward(&Tensor::cat(&[obs.shallow_clone(), context], 1))
             .tanh()
@@ -221,45 +221,88 @@ struct HeldOrder {
     age: usize,
 }
 
+/// V_tot and Q_tot as one team critic: a shared trunk over the domain, h = tanh(MLP([o_i,
+/// pooled tokens, count])), then V_tot = w . h + b and Q_tot = MLP_q([h, a_i, pooled a_-i]).
+/// Both are values of the same domain reward, so they share what they learn about the
+/// domain; the trunk costs one pass per minibatch, and A^D (two actions per sample) and
+/// the eq.-12 gradient dQ/dz run only through the small Q head.
+#[derive(Debug)]
+pub struct TeamCritic {
+    trunk: Mlp,
+    v_head: nn::Linear,
+    q_head: Mlp,
+}
+
+impl TeamCritic {
+    /// Variables under `v_tot` (trunk and V head) and `q_tot` (Q head).
+    pub fn new(root: &nn::Path, obs_size: i64, config: &LearnConfig) -> Self {
+        let hidden = &config.network.hidden;
+        let (last, inner) = hidden
+            .split_last()
+            .expect("resolved config: hidden non-empty");
+        let t = token_size(obs_size as usize) as i64;
+        let v = root / "v_tot";
+        Self {
+            trunk: Mlp::new(&(&v / "trunk"), obs_size + t + 1, inner, *last, 2f64.sqrt()),
+            v_head: super::nets::linear(&v / "out", *last, 1, 1.0),
+            q_head: Mlp::new(
+                &(root / "q_tot"),
+                *last + 2 + 2,
+                &config.traco.q_head_hidden,
+                1,
+                1.0,
+            ),
+        }
+    }
+
+    /// The shared domain features h `[N, H]` from [o_i, pooled tokens, count].
+    pub fn features(&self, obs: &Tensor, domain: &DomainPool) -> Tensor {
+        self.trunk
+            .forward(&Tensor::cat(
+                &[
+                    obs.shallow_clone(),
+                    domain.tokens.shallow_clone(),
+                    domain.count.shallow_clone(),
+                ],
+                1,
+            ))
+            .tanh()
+    }
+
+    /// V_tot(s_i) `[N]` from the features.
+    pub fn v_tot(&self, features: &Tensor) -> Tensor {
+        self.v_head.forward(features).squeeze_dim(-1)
+    }
+
+    /// Q_tot(s_i, a_i, a_-i) `[N]` from the features, the agent's own action and the
+    /// neighbours' mean action.
+    pub fn q_tot(&self, features: &Tensor, own_action: &Tensor, domain: &DomainPool) -> Tensor {
+        self.q_head
+            .forward(&Tensor::cat(
+                &[
+                    features.shallow_clone(),
+                    own_action.shallow_clone(),
+                    domain.actions.shallow_clone(),
+                ],
+                1,
+            ))
+            .squeeze_dim(-1)
+    }
+}
+
 /// TraCo's networks.
 #[derive(Debug)]
 pub struct TracoNets {
     pub coordinator: Coordinator,
     pub actor: GaussianPolicy,
     pub critic: Mlp,
-    pub v_tot: Mlp,
-    pub q_tot: Mlp,
+    pub team: TeamCritic,
 }
 
 impl TracoNets {
-    /// V_tot(s_i) from [o_i, pooled tokens, count].
+    /// V_tot(s_i).
     pub fn v_tot_of(&self, obs: &Tensor, domain: &DomainPool) -> Tensor {
-        self.v_tot
-            .forward(&Tensor::cat(
-                &[
-                    obs.shallow_clone(),
-                    domain.tokens.shallow_clone(),
-                    domain.count.shallow_clone(),
-                ],
-                1,
-            ))
-            .squeeze_dim(-1)
-    }
-
-    /// Q_tot(s_i, a_i, a_-i) from [o_i, a_i, pooled tokens, pooled others' actions, count].
-    pub fn q_tot_of(&self, obs: &Tensor, own_action: &Tensor, domain: &DomainPool) -> Tensor {
-        self.q_tot
-            .forward(&Tensor::cat(
-                &[
-                    obs.shallow_clone(),
-                    own_action.shallow_clone(),
-                    domain.tokens.shallow_clone(),
-                    domain.actions.shallow_clone(),
-                    domain.count.shallow_clone(),
-                ],
-                1,
-            ))
-            .squeeze_dim(-1)
+        self.team.v_tot(&self.team.features(obs, domain))
     }
 }
 
@@ -278,7 +321,6 @@ impl Traco {
         let vs = nn::VarStore::new(Device::Cpu);
         let root = vs.root();
         let d = obs_size as i64;
-        let t = token_size(obs_size) as i64;
         let dz = config.traco.order_dim as i64;
         let hidden = &config.network.hidden;
         let coordinator = Coordinator::new(&(&root / "coordinator"), d, config);
@@ -289,8 +331,7 @@ impl Traco {
             config.network.init_log_std,
         );
         let critic = Mlp::new(&(&root / "critic"), d, hidden, 1, 1.0);
-        let v_tot = Mlp::new(&(&root / "v_tot"), d + t + 1, hidden, 1, 1.0);
-        let q_tot = Mlp::new(&(&root / "q_tot"), d + 2 + t + 2 + 1, hidden, 1, 1.0);
+        let team = TeamCritic::new(&root, d, config);
         Ok(Self {
             model: Model::new(vs, &config.ppo, &[]),
             config: config.clone(),
@@ -300,8 +341,7 @@ impl Traco {
                 coordinator,
                 actor,
                 critic,
-                v_tot,
-                q_tot,
+                team,
             },
             held: HashMap::new(),
         })
@@ -325,6 +365,12 @@ impl Traco {
     ) -> NeighbourTensors {
         let nb = &self.config.neighbourhood;
         neighbour_tensors(states, actions, self.obs_size, nb.max_neighbours, nb.radius)
+    }
+
+    /// The coordinator's view of the domains (each distinct observation once).
+    fn neighbour_table(&self, states: &[&AgentState]) -> NeighbourTable {
+        let nb = &self.config.neighbourhood;
+        neighbour_table(states, self.obs_size, nb.max_neighbours, nb.radius)
     }
 
     fn null_orders(&self, n: i64) -> Tensor {
@@ -367,7 +413,7 @@ impl Learner for Traco {
             let z = tch::no_grad(|| {
                 self.nets
                     .coordinator
-                    .orders(&self.obs(&states), &self.neighbourhoods(&states, None))
+                    .orders(&self.obs(&states), &self.neighbour_table(&states))
             });
             let z = to_vec(&z);
             let dz = self.config.traco.order_dim;
@@ -432,6 +478,11 @@ impl Learner for Traco {
         self.held.clear();
     }
 
+    fn policy_changed(&mut self) {
+        // Held orders came from the old coordinator: re-issue at the next step.
+        self.held.clear();
+    }
+
     fn update(
         &mut self,
         rollout: &Rollout,
@@ -464,7 +515,7 @@ impl Learner for Traco {
         let obs = self.obs(&states);
         let domain = DomainPool::of(&self.neighbourhoods(&states, Some(&nb_actions)));
         let src_obs = self.obs(&sources);
-        let src_nb = self.neighbourhoods(&sources, None);
+        let src_nb = self.neighbour_table(&sources);
         let taken =
             super::buffer::action_matrix(steps.iter().map(|s| &s.raw_action)).clamp(-1.0, 1.0);
         let boot: Vec<&AgentState> = rollout.bootstraps().into_iter().map(|(_, s)| s).collect();
@@ -498,7 +549,8 @@ impl Learner for Traco {
             .iter()
             .map(|t| t.end.final_state())
             .collect();
-        let v_tot = self.batch_values(|| self.nets.v_tot_of(&obs, &domain), n);
+        let features = tch::no_grad(|| self.nets.team.features(&obs, &domain));
+        let v_tot = self.batch_values(|| self.nets.team.v_tot(&features), n);
         let final_domain = DomainPool::of(&self.neighbourhoods(&finals, None));
         let next_v_tot = self.batch_values(
             || self.nets.v_tot_of(&self.obs(&finals), &final_domain),
@@ -521,7 +573,7 @@ impl Learner for Traco {
                     ))
                     .clamp(-1.0, 1.0);
                 counterfactual_advantage(
-                    |a| self.nets.q_tot_of(&obs, a, &domain),
+                    |a| self.nets.team.q_tot(&features, a, &domain),
                     &taken,
                     &null_action,
                 )
@@ -556,12 +608,7 @@ impl Learner for Traco {
         let clip = cfg.clip;
         let mut stats = run_epochs(&cfg, n, rng, self.model.ppo_parts(), |idx| {
             let sel = |t: &Tensor| t.index_select(0, idx);
-            let sel_nb = |t: &NeighbourTensors| NeighbourTensors {
-                tokens: sel(&t.tokens),
-                mask: sel(&t.mask),
-                actions: sel(&t.actions),
-            };
-            let (o, mb_domain, mb_src_nb) = (sel(&obs), domain.rows(idx), sel_nb(&src_nb));
+            let (o, mb_domain, mb_src_nb) = (sel(&obs), domain.rows(idx), src_nb.rows(idx));
             let z = nets.coordinator.orders(&sel(&src_obs), &mb_src_nb) * sel(&issued);
             let mu = nets
                 .actor
@@ -570,12 +617,13 @@ impl Learner for Traco {
             let (surrogate, entropy) =
                 policy_terms(&cfg, &nets.actor, &mu, &behaviour, &sel(&adv_t));
             let v = nets.critic.forward(&o).squeeze_dim(-1);
-            let vt = nets.v_tot_of(&o, &mb_domain);
+            let h = nets.team.features(&o, &mb_domain);
+            let vt = nets.team.v_tot(&h);
             let critics = value_loss(&v, &sel(&old_v), &sel(&ret_t), cfg.value_clip)
                 + value_loss(&vt, &sel(&old_v_tot), &sel(&ret_tot_t), cfg.value_clip);
             let (aux, aux_log) = if caf {
                 // Eq. (11): MSE of Q_tot towards r_tot + gamma V_tot(s_{t+1}).
-                let q = nets.q_tot_of(&o, &sel(&taken), &mb_domain);
+                let q = nets.team.q_tot(&h, &sel(&taken), &mb_domain);
                 let q_loss = (q - sel(&q_target_t)).square().mean(Kind::Float);
                 // Eq. (12): ascend Q_tot along dQ/dz, applied to the coordinator only, and
                 // only where the PPO ratio is still inside [1 - clip, 1 + clip]: outside,
@@ -583,7 +631,8 @@ impl Learner for Traco {
                 // penalty, whose gradient also reaches z, bounds the rest). dQ/dz is
                 // taken through mu(o, z) (graph kept for the loss's backward).
                 let q_of_z = nets
-                    .q_tot_of(&o, &mu.clamp(-1.0, 1.0), &mb_domain)
+                    .team
+                    .q_tot(&h, &mu.clamp(-1.0, 1.0), &mb_domain)
                     .sum(Kind::Float);
                 let dq_dz = Tensor::f_run_backward(&[q_of_z], &[&z], true, false)?.remove(0);
                 let inside = tch::no_grad(|| {
@@ -605,8 +654,7 @@ impl Learner for Traco {
             ))
         })?;
 
-        // Held orders came from the old coordinator: re-issue at the next step.
-        self.held.clear();
+        self.policy_changed();
 
         // Log.
         stats.advantage_mean = mean(&adv);

@@ -27,12 +27,16 @@ use crate::env::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, Step
 const ENV_SEED_STRIDE: u64 = 1 << 32;
 
 /// Where the trainer's wall-clock time went (for `bench train` and the progress line).
+///
+/// With overlapped sampling the two run at once, so `sampling + updating` exceeds `wall`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct TrainTimings {
     /// Collecting rollouts: environment steps plus the policy's forward passes.
     pub sampling: Duration,
     /// Learner updates (advantages and PPO epochs).
     pub updating: Duration,
+    /// Wall-clock time of the timed iterations.
+    pub wall: Duration,
     /// Iterations timed.
     pub iterations: u64,
     /// Environment steps (summed over the envs) and agent-steps in the timed iterations.
@@ -41,14 +45,14 @@ pub struct TrainTimings {
 }
 
 impl TrainTimings {
-    /// Total timed seconds.
+    /// Total timed (wall-clock) seconds.
     pub fn total_seconds(&self) -> f64 {
-        (self.sampling + self.updating).as_secs_f64()
+        self.wall.as_secs_f64()
     }
 
-    /// Share of the time spent collecting (0 with nothing timed).
+    /// Collecting's share of the collecting + updating time (0 with nothing timed).
     pub fn sampling_share(&self) -> f64 {
-        let t = self.total_seconds();
+        let t = (self.sampling + self.updating).as_secs_f64();
         if t > 0.0 {
             self.sampling.as_secs_f64() / t
         } else {
@@ -155,6 +159,18 @@ impl<E: ParallelEnv> ParallelEnv for Tagged<E> {
     }
 }
 
+/// A batch collected while the previous one was being trained on (overlapped sampling).
+struct Pending {
+    rollout: Rollout,
+    episodes: Vec<EpisodeMetrics>,
+    /// The per-env counters before it was collected: what the updates so far have seen.
+    counters_before: Vec<CollectorCounters>,
+}
+
+/// The update's random stream under overlapped sampling (the collection keeps the run's
+/// own stream): a fixed offset of the seed, so an overlapped run is deterministic too.
+const UPDATE_SEED_OFFSET: u64 = 0x7570_6461_7465; // "update"
+
 /// A training run in progress, over K >= 1 environments stepped side by side.
 ///
 /// Each iteration collects `ceil(train_batch / K)` steps (environment or agent steps, as
@@ -162,9 +178,18 @@ impl<E: ParallelEnv> ParallelEnv for Tagged<E> {
 /// into one rollout (env 0's trajectories first) and runs one update. With K > 1 the envs
 /// step side by side, each on a worker thread ([`collect_side_by_side`]); with K = 1 the
 /// env steps on the caller's thread.
+///
+/// With `learn.overlap` the update of batch n runs on a thread of its own while the envs
+/// collect batch n + 1 with a copy of the weights from before that update (`acting`); the
+/// copy is refreshed after each update. Counters, rows and checkpoints count only what was
+/// trained on: the batch in flight is not saved, a resume collects it anew.
 pub struct Trainer<E: ParallelEnv> {
     envs: Vec<Tagged<E>>,
-    pub learner: Box<dyn Learner>,
+    pub learner: Box<dyn Learner + Send>,
+    /// The acting copy of the learner under overlapped sampling.
+    acting: Option<Box<dyn Learner + Send>>,
+    update_rng: ChaCha8Rng,
+    pending: Option<Pending>,
     config: LearnConfig,
     obs_size: usize,
     collectors: Vec<RolloutCollector>,
@@ -197,6 +222,11 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             )));
         }
         let learner = build_learner(&config, obs_size)?;
+        let acting = if config.overlap {
+            Some(build_learner(&config, obs_size)?)
+        } else {
+            None
+        };
         let k = envs.len();
         let radius = config.neighbourhood.radius;
         let collectors = (0..k as u64)
@@ -214,8 +244,11 @@ impl<E: ParallelEnv + Send> Trainer<E> {
                 },
             })
             .collect();
-        Ok(Self {
+        let mut trainer = Self {
             rng: ChaCha8Rng::seed_from_u64(config.seed),
+            update_rng: ChaCha8Rng::seed_from_u64(config.seed.wrapping_add(UPDATE_SEED_OFFSET)),
+            pending: None,
+            acting,
             envs,
             learner,
             collectors,
@@ -223,7 +256,22 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             obs_size,
             iteration: 0,
             timings: TrainTimings::default(),
-        })
+        };
+        trainer.sync_acting()?;
+        Ok(trainer)
+    }
+
+    /// Copies the learner's weights into the acting copy (overlapped sampling).
+    fn sync_acting(&mut self) -> Result<(), LearnError> {
+        if let Some(acting) = self.acting.as_mut() {
+            acting
+                .model_mut()
+                .vs
+                .copy(&self.learner.model().vs)
+                .map_err(LearnError::Torch)?;
+            acting.policy_changed();
+        }
+        Ok(())
     }
 
     /// Resumes a single-env run from a checkpoint (see [`Trainer::resume_with_envs`]).
@@ -262,11 +310,15 @@ impl<E: ParallelEnv + Send> Trainer<E> {
         }
         let mut trainer = Self::with_envs(envs, config)?;
         checkpoint::restore_into(trainer.learner.as_mut(), &ckpt, path)?;
+        trainer.sync_acting()?;
         for (c, counters) in trainer.collectors.iter_mut().zip(per_env) {
             c.counters = counters;
         }
         trainer.iteration = ckpt.meta.iteration;
         trainer.rng = ckpt.meta.rng.restore().map_err(fail)?;
+        if let Some(update_rng) = &ckpt.meta.update_rng {
+            trainer.update_rng = update_rng.restore().map_err(fail)?;
+        }
         Ok(trainer)
     }
 
@@ -285,14 +337,23 @@ impl<E: ParallelEnv + Send> Trainer<E> {
         self.envs.len()
     }
 
-    /// Counters summed over the envs.
+    /// Per-env counters of what the updates so far trained on (a batch collected but not
+    /// yet trained on, under overlapped sampling, is not counted).
+    fn trained_counters(&self) -> Vec<CollectorCounters> {
+        match &self.pending {
+            Some(p) => p.counters_before.clone(),
+            None => self.collectors.iter().map(|c| c.counters).collect(),
+        }
+    }
+
+    /// Counters summed over the envs (see [`Trainer::trained_counters`]).
     pub fn counters(&self) -> CollectorCounters {
         let mut sum = CollectorCounters::default();
-        for c in &self.collectors {
-            sum.episodes_started += c.counters.episodes_started;
-            sum.episodes_finished += c.counters.episodes_finished;
-            sum.env_steps += c.counters.env_steps;
-            sum.agent_steps += c.counters.agent_steps;
+        for c in self.trained_counters() {
+            sum.episodes_started += c.episodes_started;
+            sum.episodes_finished += c.episodes_finished;
+            sum.env_steps += c.env_steps;
+            sum.agent_steps += c.agent_steps;
         }
         sum
     }
@@ -302,34 +363,85 @@ impl<E: ParallelEnv + Send> Trainer<E> {
         self.timings
     }
 
-    /// One iteration: collect `ppo.train_batch` steps, update, return the log row.
+    /// One iteration: collect `ppo.train_batch` steps, update, return the log row. Under
+    /// overlapped sampling: update on the batch collected last time while the next one is
+    /// collected (the first call collects one batch first).
     ///
     /// `env_steps` in the row counts steps of every env (K envs stepped once each = K).
     pub fn iterate(&mut self) -> Result<ProgressRow, LearnError> {
         let start = Instant::now();
         let per_env = BatchSize::per_env(&self.config.ppo, self.envs.len());
-        let (rollout, episodes) = if let [env] = self.envs.as_mut_slice() {
-            self.collectors[0].collect(env, self.learner.as_mut(), per_env, &mut self.rng)?
-        } else {
-            let (rollouts, episodes) = collect_side_by_side(
-                &mut self.envs,
-                &mut self.collectors,
-                self.learner.as_mut(),
-                per_env,
-                &mut self.rng,
-            )?;
-            let mut rollout = Rollout::default();
-            for r in rollouts {
-                rollout.trajectories.extend(r.trajectories);
-                rollout.env_steps += r.env_steps;
+        let (rollout, episodes, stats, sampling, updating) = match self.acting.as_mut() {
+            None => {
+                let (rollout, episodes) = collect_batch(
+                    &mut self.envs,
+                    &mut self.collectors,
+                    self.learner.as_mut(),
+                    per_env,
+                    &mut self.rng,
+                )?;
+                let sampled = Instant::now();
+                let stats = self.learner.update(&rollout, &mut self.rng)?;
+                (rollout, episodes, stats, sampled - start, sampled.elapsed())
             }
-            (rollout, episodes)
+            Some(acting) => {
+                let (pending, first) = match self.pending.take() {
+                    Some(p) => (p, Duration::ZERO),
+                    None => {
+                        let counters_before = self.collectors.iter().map(|c| c.counters).collect();
+                        let (rollout, episodes) = collect_batch(
+                            &mut self.envs,
+                            &mut self.collectors,
+                            acting.as_mut(),
+                            per_env,
+                            &mut self.rng,
+                        )?;
+                        let p = Pending {
+                            rollout,
+                            episodes,
+                            counters_before,
+                        };
+                        (p, start.elapsed())
+                    }
+                };
+                let counters_before = self.collectors.iter().map(|c| c.counters).collect();
+                let (learner, update_rng, rollout) =
+                    (&mut self.learner, &mut self.update_rng, &pending.rollout);
+                let (envs, collectors, rng) = (&mut self.envs, &mut self.collectors, &mut self.rng);
+                let (updated, next, collecting) = std::thread::scope(|s| {
+                    let update = s.spawn(move || {
+                        let t = Instant::now();
+                        (learner.update(rollout, update_rng), t.elapsed())
+                    });
+                    let t = Instant::now();
+                    let next = collect_batch(envs, collectors, acting.as_mut(), per_env, rng);
+                    let collecting = t.elapsed();
+                    let updated = update
+                        .join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                    (updated, next, collecting)
+                });
+                let (stats, updating) = (updated.0?, updated.1);
+                let (rollout, episodes) = next?;
+                self.pending = Some(Pending {
+                    rollout,
+                    episodes,
+                    counters_before,
+                });
+                self.sync_acting()?;
+                (
+                    pending.rollout,
+                    pending.episodes,
+                    stats,
+                    first + collecting,
+                    updating,
+                )
+            }
         };
-        let sampled = Instant::now();
-        let stats = self.learner.update(&rollout, &mut self.rng)?;
-        let done = Instant::now();
-        self.timings.sampling += sampled - start;
-        self.timings.updating += done - sampled;
+        let wall = start.elapsed();
+        self.timings.sampling += sampling;
+        self.timings.updating += updating;
+        self.timings.wall += wall;
         self.timings.iterations += 1;
         self.timings.env_steps += rollout.env_steps as u64;
         self.timings.agent_steps += rollout.agent_steps() as u64;
@@ -355,7 +467,7 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             kl_coeff: stats.kl_coeff,
             explained_variance: stats.explained_variance,
             clip_fraction: stats.clip_fraction,
-            steps_per_second: rollout.env_steps as f64 / (done - start).as_secs_f64().max(1e-9),
+            steps_per_second: rollout.env_steps as f64 / wall.as_secs_f64().max(1e-9),
         })
     }
 
@@ -403,8 +515,9 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             obs_size: self.obs_size,
             iteration: self.iteration,
             counters: self.counters(),
-            env_counters: self.collectors.iter().map(|c| c.counters).collect(),
+            env_counters: self.trained_counters(),
             rng: RngState::of(&self.rng),
+            update_rng: Some(RngState::of(&self.update_rng)),
         }
     }
 
@@ -434,12 +547,15 @@ impl<E: ParallelEnv + Send> Trainer<E> {
     }
 
     /// Abandons the episodes in progress: every env starts a new one at the next
-    /// iteration (seeds continue the sequence). This is exactly what a resume does, so a
-    /// run that calls it at iteration N matches a run checkpointed at N and resumed.
+    /// iteration (seeds continue the sequence), and under overlapped sampling the batch in
+    /// flight is dropped (its steps were never counted). This is exactly what a resume
+    /// does, so a run that calls it at iteration N matches a run checkpointed at N and
+    /// resumed, in both modes.
     pub fn abandon_episodes(&mut self) {
         let radius = self.config.neighbourhood.radius;
-        for (i, c) in self.collectors.iter_mut().enumerate() {
-            let counters = c.counters;
+        let trained = self.trained_counters();
+        self.pending = None;
+        for ((i, c), counters) in self.collectors.iter_mut().enumerate().zip(trained) {
             *c = RolloutCollector::new(
                 self.config.seed.wrapping_add(i as u64 * ENV_SEED_STRIDE),
                 radius,
@@ -447,7 +563,31 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             c.counters = counters;
         }
         self.learner.episode_reset();
+        if let Some(acting) = self.acting.as_mut() {
+            acting.episode_reset();
+        }
     }
+}
+
+/// Collects one batch from the envs: on the caller's thread with one env, side by side
+/// with several ([`collect_side_by_side`]), merged into one rollout (env 0's first).
+fn collect_batch<E: ParallelEnv + Send>(
+    envs: &mut [Tagged<E>],
+    collectors: &mut [RolloutCollector],
+    learner: &mut dyn Learner,
+    per_env: BatchSize,
+    rng: &mut ChaCha8Rng,
+) -> Result<(Rollout, Vec<EpisodeMetrics>), LearnError> {
+    if let [env] = envs {
+        return collectors[0].collect(env, learner, per_env, rng);
+    }
+    let (rollouts, episodes) = collect_side_by_side(envs, collectors, learner, per_env, rng)?;
+    let mut rollout = Rollout::default();
+    for r in rollouts {
+        rollout.trajectories.extend(r.trajectories);
+        rollout.env_steps += r.env_steps;
+    }
+    Ok((rollout, episodes))
 }
 
 /// Runs `episodes` episodes (seeds `seed`, `seed + 1`, ...) with the policy mean and
