@@ -155,4 +155,18 @@ fn the_report_aggregates_seeds_picks_best_checkpoints_and_renders_the_paper_tabl
         "{md}"
     );
     assert!(Path::new(&r3.join("radar.png")).is_file());
+
+    // Kept without their checkpoints (as in docs/results/), the run folders give the same
+    // report: the rule's iteration is found through its evaluation file.
+    for (variant, seed, _, _) in values {
+        let run = exp.join(format!("runs/intersection-{variant}-s{seed}"));
+        std::fs::remove_dir_all(run.join("checkpoints")).unwrap();
+    }
+    let r4 = tmp.path().join("r4");
+    write_report(&plan, &r4, FigureCheckpoint::Last).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(r4.join("report.md")).unwrap(),
+        std::fs::read_to_string(r1.join("report.md")).unwrap(),
+        "report without checkpoints"
+    );
 }

@@ -165,7 +165,7 @@ fn read_cell(cell: &Cell) -> CellData {
                 d.missing.push(relative(&last, run));
             }
             if cell.eval_best {
-                match best_checkpoint(run) {
+                match best_for_report(run, cell.eval_seed) {
                     Ok(Some((it, _))) => {
                         let p = run.join(format!("eval-iter-{it:06}-s{}.json", cell.eval_seed));
                         match EvalFile::read(&p).ok().as_ref().and_then(main) {
@@ -286,6 +286,35 @@ impl Group<'_> {
             FigureCheckpoint::Best => self.best(),
         }
     }
+}
+
+/// The best-by-training-log checkpoint's iteration for the report: from the checkpoints
+/// when the run folder has them; in a folder copied without its checkpoints (results kept
+/// in the repository), the rule's iteration or the next multiple of `checkpoint_every`
+/// that has an evaluation file of `seed`, which was made from that checkpoint.
+fn best_for_report(run: &Path, seed: u64) -> Result<Option<(u64, PathBuf)>, ExperimentError> {
+    if run.join("checkpoints").is_dir() {
+        return best_checkpoint(run);
+    }
+    let config =
+        RunConfig::from_file(&run.join("config.toml")).map_err(|e| ExperimentError::Read {
+            path: run.join("config.toml"),
+            reason: e.to_string(),
+        })?;
+    let log = TrainingLog::read(&run.join("progress.csv"))?;
+    let every = config.run.checkpoint_every;
+    let Some(mut it) = log.best_checkpoint_iteration(every) else {
+        return Ok(None);
+    };
+    let last = log.rows.last().map_or(0, |r| r.iteration);
+    while it <= last {
+        let eval = run.join(format!("eval-iter-{it:06}-s{seed}.json"));
+        if eval.is_file() {
+            return Ok(Some((it, eval)));
+        }
+        it += every;
+    }
+    Ok(None)
 }
 
 /// Writes the report of the experiment in `plan.dir` into `out`: `report.md` and the

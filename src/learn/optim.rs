@@ -80,17 +80,31 @@ impl Adam {
                 g.defined().then_some(g)
             })
             .collect();
-        // Squared norm per network (top-level path), in the order of `params`.
-        let mut groups: Vec<(&str, f64)> = Vec::new();
+        // Squared norm per network (top-level path), in the order of `params`: one tensor
+        // per network, read back once (a read per variable cost more than the Adam math).
+        let mut group_sq: Vec<(&str, Tensor)> = Vec::new();
         for ((name, _), g) in self.params.iter().zip(&grads) {
             let Some(g) = g else { continue };
-            let sq = g.square().sum(Kind::Double).double_value(&[]);
+            let sq = g.square().sum(Kind::Double);
             let group = network_of(name);
-            match groups.iter_mut().find(|(n, _)| *n == group) {
+            match group_sq.iter_mut().find(|(n, _)| *n == group) {
                 Some((_, s)) => *s += sq,
-                None => groups.push((group, sq)),
+                None => group_sq.push((group, sq)),
             }
         }
+        let groups: Vec<(&str, f64)> = if group_sq.is_empty() {
+            Vec::new()
+        } else {
+            let all = Tensor::stack(
+                &group_sq
+                    .iter()
+                    .map(|(_, t)| t.shallow_clone())
+                    .collect::<Vec<_>>(),
+                0,
+            );
+            let values = Vec::<f64>::from(&all);
+            group_sq.iter().map(|(n, _)| *n).zip(values).collect()
+        };
         let norm = groups.iter().map(|(_, s)| s).sum::<f64>().sqrt();
         if !norm.is_finite() {
             return Err(LearnError::NonFinite(format!("gradient norm is {norm}")));
