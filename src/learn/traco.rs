@@ -62,8 +62,8 @@ use tch::nn::{self, Module};
 use tch::{Device, Kind, Tensor};
 
 use super::buffer::{
-    neighbour_table, neighbour_tensors, obs_matrix, to_vec, token_size, vector, CommonBatch,
-    NeighbourTable, NeighbourTensors, Rollout,
+    neighbour_table, obs_matrix, to_vec, token_size, vector, CommonBatch, NeighbourTable,
+    NeighbourTensors, Rollout,
 };
 use super::config::LearnConfig;
 use super::gae::gae_batch;
@@ -173,10 +173,10 @@ impl Coordinator {
     }
 }
 
-/// The domain s_i as V_tot and Q_tot see it: a mean pool of the padded neighbourhood.
+/// The domain s_i as V_tot and Q_tot see it: a mean pool of the neighbourhood.
 ///
 /// It has no parameters, so an update pools the whole batch once and its minibatches take
-/// rows ([`DomainPool::rows`]) instead of re-pooling `[N, M, T]` tokens in every pass.
+/// rows ([`DomainPool::rows`]) instead of re-pooling in every pass.
 #[derive(Debug)]
 pub struct DomainPool {
     /// Mean neighbour token `[N, T]` (zeros without neighbours).
@@ -188,6 +188,7 @@ pub struct DomainPool {
 }
 
 impl DomainPool {
+    /// Pools padded neighbourhoods (the masked mean over the slots).
     pub fn of(nb: &NeighbourTensors) -> Self {
         let m = nb.mask.size()[1].max(1) as f64;
         let mask = nb.mask.unsqueeze(-1);
@@ -200,6 +201,59 @@ impl DomainPool {
             tokens,
             actions,
             count: count / m,
+        }
+    }
+
+    /// The same pool straight from the states (the same neighbours as
+    /// [`neighbour_tensors`]: within `radius`, the nearest `max_neighbours`), summed in
+    /// place: an update's batch never builds the `[N, M, T]` padded tokens (for a 500-step
+    /// tollgate batch about 100 MB) only to average them.
+    pub fn of_states(
+        states: &[&AgentState],
+        actions: Option<&[&[[f32; 2]]]>,
+        obs_size: usize,
+        max_neighbours: usize,
+        radius: f32,
+    ) -> Self {
+        let n = states.len();
+        let width = token_size(obs_size);
+        let mut tokens = vec![0f32; n * width];
+        let mut acts = vec![0f32; n * 2];
+        let mut count = vec![0f32; n];
+        for (i, s) in states.iter().enumerate() {
+            let real = s
+                .neighbours
+                .iter()
+                .enumerate()
+                .filter(|(_, nb)| nb.distance <= radius)
+                .take(max_neighbours);
+            let row = &mut tokens[i * width..(i + 1) * width];
+            let mut k = 0usize;
+            for (j, nb) in real {
+                for (t, v) in row.iter_mut().zip(&nb.obs) {
+                    *t += v;
+                }
+                row[obs_size] += nb.relative_position[0] / radius;
+                row[obs_size + 1] += nb.relative_position[1] / radius;
+                if let Some(a) = actions.and_then(|a| a[i].get(j)) {
+                    acts[i * 2] += a[0];
+                    acts[i * 2 + 1] += a[1];
+                }
+                k += 1;
+            }
+            if k > 0 {
+                let inv = 1.0 / k as f32;
+                row.iter_mut().for_each(|t| *t *= inv);
+                acts[i * 2] *= inv;
+                acts[i * 2 + 1] *= inv;
+            }
+            count[i] = k as f32 / max_neighbours.max(1) as f32;
+        }
+        let n = n as i64;
+        Self {
+            tokens: Tensor::of_slice(&tokens).reshape(&[n, width as i64]),
+            actions: Tensor::of_slice(&acts).reshape(&[n, 2]),
+            count: Tensor::of_slice(&count).reshape(&[n, 1]),
         }
     }
 
@@ -358,13 +412,26 @@ impl Traco {
         )
     }
 
+    fn domain_pool(&self, states: &[&AgentState], actions: Option<&[&[[f32; 2]]]>) -> DomainPool {
+        let nb = &self.config.neighbourhood;
+        DomainPool::of_states(states, actions, self.obs_size, nb.max_neighbours, nb.radius)
+    }
+
+    /// The padded neighbourhoods (the tests compare the pools against them).
+    #[cfg(test)]
     fn neighbourhoods(
         &self,
         states: &[&AgentState],
         actions: Option<&[&[[f32; 2]]]>,
     ) -> NeighbourTensors {
         let nb = &self.config.neighbourhood;
-        neighbour_tensors(states, actions, self.obs_size, nb.max_neighbours, nb.radius)
+        super::buffer::neighbour_tensors(
+            states,
+            actions,
+            self.obs_size,
+            nb.max_neighbours,
+            nb.radius,
+        )
     }
 
     /// The coordinator's view of the domains (each distinct observation once).
@@ -513,7 +580,7 @@ impl Learner for Traco {
             .map(|s| s.neighbour_actions.as_slice())
             .collect();
         let obs = self.obs(&states);
-        let domain = DomainPool::of(&self.neighbourhoods(&states, Some(&nb_actions)));
+        let domain = self.domain_pool(&states, Some(&nb_actions));
         let src_obs = self.obs(&sources);
         let src_nb = self.neighbour_table(&sources);
         let taken =
@@ -551,7 +618,7 @@ impl Learner for Traco {
             .collect();
         let features = tch::no_grad(|| self.nets.team.features(&obs, &domain));
         let v_tot = self.batch_values(|| self.nets.team.v_tot(&features), n);
-        let final_domain = DomainPool::of(&self.neighbourhoods(&finals, None));
+        let final_domain = self.domain_pool(&finals, None);
         let next_v_tot = self.batch_values(
             || self.nets.v_tot_of(&self.obs(&finals), &final_domain),
             finals.len(),
@@ -869,6 +936,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The pool summed from the states equals the masked mean of the padded tokens.
+    #[test]
+    fn the_domain_pool_from_states_equals_the_padded_one() {
+        let t = small(1);
+        let a = state(vec![0.3, 0.2, 0.1], 3);
+        let mut b = state(vec![0.1, 0.4, 0.2], 2);
+        b.neighbours[1].distance = 50.0; // outside the radius: not pooled
+        let none = state(vec![0.5, 0.5, 0.5], 0);
+        let states = [&a, &b, &none];
+        let acts: Vec<Vec<[f32; 2]>> = vec![
+            vec![[0.1, 0.2], [0.3, -0.4], [0.5, 0.6]],
+            vec![[0.7, 0.8], [0.9, 1.0]],
+            vec![],
+        ];
+        let act_refs: Vec<&[[f32; 2]]> = acts.iter().map(|v| v.as_slice()).collect();
+        let dense = DomainPool::of(&t.neighbourhoods(&states, Some(&act_refs)));
+        let direct = t.domain_pool(&states, Some(&act_refs));
+        for (x, y) in [
+            (&dense.tokens, &direct.tokens),
+            (&dense.actions, &direct.actions),
+            (&dense.count, &direct.count),
+        ] {
+            assert!(
+                (x - y).abs().max().double_value(&[]) < 1e-6,
+                "{x:?} vs {y:?}"
+            );
+        }
+        assert!(
+            (direct.count.double_value(&[1, 0]) * 16.0 - 1.0).abs() < 1e-6,
+            "one neighbour kept"
+        );
     }
 
     #[test]
