@@ -217,7 +217,9 @@ impl Default for PpoConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NetworkConfig {
-    /// Hidden layer widths of the actor and of every critic (CoPO: [256, 256]), tanh.
+    /// Hidden layer widths of the actor and of every critic, tanh. [64, 64]: on the
+    /// intersection IPPO learned as well as with CoPO's [256, 256] (and [128, 128]) in 100k
+    /// steps over 2 seeds, and trains 2.5x faster (TraCo 2x): docs/results.md, "widths".
     pub hidden: Vec<i64>,
     /// Initial value of the state-independent log standard deviation of the Gaussian
     /// policy (-0.5: std 0.61, so few samples of a zero mean leave [-1, 1]).
@@ -227,7 +229,7 @@ pub struct NetworkConfig {
 impl Default for NetworkConfig {
     fn default() -> Self {
         Self {
-            hidden: vec![256, 256],
+            hidden: vec![64, 64],
             init_log_std: -0.5,
         }
     }
