@@ -57,6 +57,15 @@ pub fn run_bench_train(mut args: BenchTrainArgs) -> anyhow::Result<()> {
             .and_then(|c| c.meta.config())
             .with_context(|| format!("bench train: checkpoint {}", path.display()))?
             .algorithm;
+        if !algorithms.contains(&algo) {
+            anyhow::bail!(
+                "bench train: checkpoint {} is of {algo}, which is not measured (--algo / --algos)",
+                path.display()
+            );
+        }
+        if checkpoints.iter().any(|(a, _)| *a == algo) {
+            anyhow::bail!("bench train: two checkpoints of {algo} given");
+        }
         checkpoints.push((algo, path.clone()));
     }
     let spec = base.env_spec();

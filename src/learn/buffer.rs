@@ -283,11 +283,16 @@ pub struct NeighbourTable {
 }
 
 impl NeighbourTable {
-    /// The neighbourhoods at `idx` (a minibatch); the table itself is shared.
+    /// The neighbourhoods at `idx` (a minibatch), with a table of only the observations
+    /// their slots use: a minibatch of a large batch references a small part of the batch's
+    /// table, and projecting all of it in every minibatch would cost more than the padded
+    /// tokens it replaces.
     pub fn rows(&self, idx: &Tensor) -> Self {
+        let index = self.index.index_select(0, idx);
+        let (used, inverse) = index.reshape(&[-1]).internal_unique(true, true);
         Self {
-            observations: self.observations.shallow_clone(),
-            index: self.index.index_select(0, idx),
+            observations: self.observations.index_select(0, &used),
+            index: inverse.reshape(&index.size()),
             relative: self.relative.index_select(0, idx),
             mask: self.mask.index_select(0, idx),
         }

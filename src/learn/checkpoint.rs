@@ -111,7 +111,17 @@ impl CheckpointMeta {
     }
 
     pub fn config(&self) -> Result<LearnConfig, LearnError> {
-        LearnConfig::from_toml_str(&self.config_toml)?.resolve()
+        let mut config = LearnConfig::from_toml_str(&self.config_toml)?;
+        // A checkpoint written before overlapped sampling existed has no `overlap` key: its
+        // run collected, then updated, and a resume keeps that schedule.
+        let has_overlap = self
+            .config_toml
+            .parse::<toml::Table>()
+            .is_ok_and(|t| t.contains_key("overlap"));
+        if !has_overlap {
+            config.overlap = false;
+        }
+        config.resolve()
     }
 }
 
@@ -365,4 +375,31 @@ pub fn restore_into(
             .map_err(|e| fail(format!("optimiser {name}: {e}")))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn a_checkpoint_from_before_overlap_resumes_without_it() {
+        let meta = |toml: &str| CheckpointMeta {
+            format_version: FORMAT_VERSION,
+            config_toml: toml.to_string(),
+            obs_size: 3,
+            iteration: 1,
+            counters: Default::default(),
+            env_counters: Vec::new(),
+            rng: RngState::of(&ChaCha8Rng::seed_from_u64(0)),
+            update_rng: None,
+        };
+        assert!(!meta("seed = 1\n").config().unwrap().overlap);
+        assert!(meta("overlap = true\n").config().unwrap().overlap);
+        let now = LearnConfig::default().to_toml_string();
+        assert!(
+            meta(&now).config().unwrap().overlap,
+            "today's configs say it"
+        );
+    }
 }

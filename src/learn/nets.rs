@@ -321,6 +321,24 @@ mod tests {
                 .map(|(k, v)| (k, v.grad().copy()))
                 .collect::<std::collections::BTreeMap<_, _>>()
         };
+        // A minibatch's rows take a table of only the observations they use.
+        let idx = Tensor::of_slice(&[1i64, 0]);
+        let sub = table.rows(&idx);
+        assert_eq!(
+            sub.observations.size()[0],
+            2,
+            "the padding row and agent 0's"
+        );
+        let q_sub = q.index_select(0, &idx);
+        let dense_sub = att.forward(
+            &q_sub,
+            &dense.tokens.index_select(0, &idx),
+            &dense.mask.index_select(0, &idx),
+        );
+        assert!(
+            max_abs_diff(&dense_sub, &att.forward_table(&q_sub, &sub)) < 1e-5,
+            "rows differ"
+        );
         let (ga, gb) = (
             grads(att.forward(&q, &dense.tokens, &dense.mask)),
             grads(att.forward_table(&q, &table)),
