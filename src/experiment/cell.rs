@@ -638,6 +638,17 @@ fn written_json(stdout: &str, run: &Path) -> Option<String> {
 /// by `keep_checkpoints`); `None` if there is none after the window (the best is then the
 /// last checkpoint).
 pub fn best_checkpoint(run: &Path) -> Result<Option<(u64, PathBuf)>, ExperimentError> {
+    best_existing(run, |it| {
+        run.join("checkpoints").join(format!("iter-{it:06}.ckpt"))
+    })
+}
+
+/// The training-log rule's iteration in `run`, or the next multiple of `checkpoint_every`
+/// up to the last iteration, whose `file_of(iteration)` exists (with that file).
+pub fn best_existing(
+    run: &Path,
+    file_of: impl Fn(u64) -> PathBuf,
+) -> Result<Option<(u64, PathBuf)>, ExperimentError> {
     let config =
         RunConfig::from_file(&run.join("config.toml")).map_err(|e| ExperimentError::Read {
             path: run.join("config.toml"),
@@ -651,7 +662,7 @@ pub fn best_checkpoint(run: &Path) -> Result<Option<(u64, PathBuf)>, ExperimentE
     let last = log.rows.last().map_or(0, |r| r.iteration);
     let mut it = at;
     while it <= last {
-        let p = run.join("checkpoints").join(format!("iter-{it:06}.ckpt"));
+        let p = file_of(it);
         if p.is_file() {
             return Ok(Some((it, p)));
         }

@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::cell::best_checkpoint;
+use super::cell::{best_checkpoint, best_existing};
 use super::figures::{self, Band, RadarPanel};
 use super::plan::{Cell, CellKind, Plan};
 use super::reference::{self, interval_reference, reference_text};
@@ -294,27 +294,12 @@ impl Group<'_> {
 /// that has an evaluation file of `seed`, which was made from that checkpoint.
 fn best_for_report(run: &Path, seed: u64) -> Result<Option<(u64, PathBuf)>, ExperimentError> {
     if run.join("checkpoints").is_dir() {
-        return best_checkpoint(run);
+        best_checkpoint(run)
+    } else {
+        best_existing(run, |it| {
+            run.join(format!("eval-iter-{it:06}-s{seed}.json"))
+        })
     }
-    let config =
-        RunConfig::from_file(&run.join("config.toml")).map_err(|e| ExperimentError::Read {
-            path: run.join("config.toml"),
-            reason: e.to_string(),
-        })?;
-    let log = TrainingLog::read(&run.join("progress.csv"))?;
-    let every = config.run.checkpoint_every;
-    let Some(mut it) = log.best_checkpoint_iteration(every) else {
-        return Ok(None);
-    };
-    let last = log.rows.last().map_or(0, |r| r.iteration);
-    while it <= last {
-        let eval = run.join(format!("eval-iter-{it:06}-s{seed}.json"));
-        if eval.is_file() {
-            return Ok(Some((it, eval)));
-        }
-        it += every;
-    }
-    Ok(None)
 }
 
 /// Writes the report of the experiment in `plan.dir` into `out`: `report.md` and the

@@ -222,6 +222,21 @@ pub fn token_size(obs_size: usize) -> usize {
     obs_size + 2
 }
 
+/// The neighbours an agent's domain holds: within `radius`, the nearest `max_neighbours`
+/// (neighbours come nearest first), with their index in `state.neighbours`.
+pub fn domain_neighbours(
+    state: &AgentState,
+    radius: f32,
+    max_neighbours: usize,
+) -> impl Iterator<Item = (usize, &NeighbourState)> {
+    state
+        .neighbours
+        .iter()
+        .enumerate()
+        .filter(move |(_, nb)| nb.distance <= radius)
+        .take(max_neighbours)
+}
+
 /// Pads the neighbourhoods of `states` to `max_neighbours` (nearest first; neighbours
 /// farther than `radius` are dropped). `actions`, aligned with each state's neighbours,
 /// fills [`NeighbourTensors::actions`] (zeros when `None`).
@@ -238,13 +253,7 @@ pub fn neighbour_tensors(
     let mut mask = vec![0f32; n * max_neighbours];
     let mut acts = vec![0f32; n * max_neighbours * 2];
     for (i, s) in states.iter().enumerate() {
-        let real = s
-            .neighbours
-            .iter()
-            .enumerate()
-            .filter(|(_, nb)| nb.distance <= radius)
-            .take(max_neighbours);
-        for (slot, (k, nb)) in real.enumerate() {
+        for (slot, (k, nb)) in domain_neighbours(s, radius, max_neighbours).enumerate() {
             let base = (i * max_neighbours + slot) * width;
             tokens[base..base + obs_size].copy_from_slice(&nb.obs);
             tokens[base + obs_size] = nb.relative_position[0] / radius;
@@ -299,6 +308,16 @@ impl NeighbourTable {
     }
 }
 
+/// A cheap multiply-rotate hash of a vector's bits (FxHash's step; the table is built on
+/// every environment step, for the coordinator's forward, and needs no DoS-resistant
+/// hash). A bucket's rows are compared bit for bit, so a collision costs a comparison,
+/// never a wrong row.
+fn bits_hash(values: &[f32]) -> u64 {
+    values.iter().fold(values.len() as u64, |h, v| {
+        (h.rotate_left(5) ^ u64::from(v.to_bits())).wrapping_mul(0x517c_c1b7_2722_0a95)
+    })
+}
+
 /// Builds the [`NeighbourTable`] of `states`: same neighbours in the same slots as
 /// [`neighbour_tensors`] (nearest first, within `radius`, at most `max_neighbours`), but
 /// only as many slots as the fullest neighbourhood needs (padding has zero weight, so
@@ -310,37 +329,24 @@ pub fn neighbour_table(
     max_neighbours: usize,
     radius: f32,
 ) -> NeighbourTable {
-    use std::collections::hash_map::{DefaultHasher, Entry};
+    use std::collections::hash_map::Entry;
     use std::collections::HashMap;
-    use std::hash::{Hash, Hasher};
     let n = states.len();
-    let real = |s: &&AgentState| {
-        s.neighbours
-            .iter()
-            .filter(|nb| nb.distance <= radius)
-            .take(max_neighbours)
-            .count()
-    };
-    let max_neighbours = states.iter().map(real).max().unwrap_or(0);
+    let slots = states
+        .iter()
+        .map(|s| domain_neighbours(s, radius, max_neighbours).count())
+        .max()
+        .unwrap_or(0);
     let mut rows: Vec<&[f32]> = Vec::new();
     // Hash of the bits -> rows with that hash (compared bit for bit: no false sharing).
     let mut by_hash: HashMap<u64, Vec<i64>> = HashMap::new();
-    let mut index = vec![0i64; n * max_neighbours];
-    let mut relative = vec![0f32; n * max_neighbours * 2];
-    let mut mask = vec![0f32; n * max_neighbours];
+    let mut index = vec![0i64; n * slots];
+    let mut relative = vec![0f32; n * slots * 2];
+    let mut mask = vec![0f32; n * slots];
     let same = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
     for (i, s) in states.iter().enumerate() {
-        let real = s
-            .neighbours
-            .iter()
-            .filter(|nb| nb.distance <= radius)
-            .take(max_neighbours);
-        for (slot, nb) in real.enumerate() {
-            let mut h = DefaultHasher::new();
-            for v in &nb.obs {
-                v.to_bits().hash(&mut h);
-            }
-            let candidates = match by_hash.entry(h.finish()) {
+        for (slot, (_, nb)) in domain_neighbours(s, radius, max_neighbours).enumerate() {
+            let candidates = match by_hash.entry(bits_hash(&nb.obs)) {
                 Entry::Occupied(e) => e.into_mut(),
                 Entry::Vacant(e) => e.insert(Vec::new()),
             };
@@ -356,7 +362,7 @@ pub fn neighbour_table(
                     r
                 }
             };
-            let at = i * max_neighbours + slot;
+            let at = i * slots + slot;
             index[at] = row;
             relative[at * 2] = nb.relative_position[0] / radius;
             relative[at * 2 + 1] = nb.relative_position[1] / radius;
@@ -367,7 +373,7 @@ pub fn neighbour_table(
     for (r, obs) in rows.iter().enumerate() {
         table[(r + 1) * obs_size..(r + 2) * obs_size].copy_from_slice(obs);
     }
-    let (n, m) = (n as i64, max_neighbours as i64);
+    let (n, m) = (n as i64, slots as i64);
     NeighbourTable {
         observations: Tensor::of_slice(&table).reshape(&[rows.len() as i64 + 1, obs_size as i64]),
         index: Tensor::of_slice(&index).reshape(&[n, m]),

@@ -62,8 +62,8 @@ use tch::nn::{self, Module};
 use tch::{Device, Kind, Tensor};
 
 use super::buffer::{
-    neighbour_table, obs_matrix, to_vec, token_size, vector, CommonBatch, NeighbourTable,
-    NeighbourTensors, Rollout,
+    domain_neighbours, neighbour_table, obs_matrix, to_vec, token_size, vector, CommonBatch,
+    NeighbourTable, NeighbourTensors, Rollout,
 };
 use super::config::LearnConfig;
 use super::gae::gae_batch;
@@ -221,15 +221,9 @@ impl DomainPool {
         let mut acts = vec![0f32; n * 2];
         let mut count = vec![0f32; n];
         for (i, s) in states.iter().enumerate() {
-            let real = s
-                .neighbours
-                .iter()
-                .enumerate()
-                .filter(|(_, nb)| nb.distance <= radius)
-                .take(max_neighbours);
             let row = &mut tokens[i * width..(i + 1) * width];
             let mut k = 0usize;
-            for (j, nb) in real {
+            for (j, nb) in domain_neighbours(s, radius, max_neighbours) {
                 for (t, v) in row.iter_mut().zip(&nb.obs) {
                     *t += v;
                 }
@@ -651,14 +645,7 @@ impl Learner for Traco {
         let nb = &self.config.neighbourhood;
         let domain_sizes: Vec<f32> = states
             .iter()
-            .map(|s| {
-                let n = s
-                    .neighbours
-                    .iter()
-                    .filter(|x| x.distance <= nb.radius)
-                    .count();
-                n.min(nb.max_neighbours) as f32
-            })
+            .map(|s| domain_neighbours(s, nb.radius, nb.max_neighbours).count() as f32)
             .collect();
         let adv = combine_advantages(
             &adv_s,
