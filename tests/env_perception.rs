@@ -44,7 +44,7 @@ enum Drive {
 }
 
 fn actions(env: &SumoEnv, plan: &BTreeMap<AgentId, Drive>) -> BTreeMap<AgentId, Action> {
-    let gauge = env.core().speed_gauge();
+    let gauge = env.core().driver_gauge();
     env.agents()
         .into_iter()
         .map(|id| {
@@ -257,7 +257,7 @@ fn cars_that_meet_inside_the_junction_crash() {
 fn following_the_lane_is_never_out_of_road() {
     for (net, speed) in [(NET, 4.0), ("sumo_nets/parking.net.xml", 3.0)] {
         let mut env = SumoEnv::new(SumoEnvConfig::for_net(net)).unwrap();
-        let gauge = env.core().speed_gauge();
+        let gauge = env.core().driver_gauge();
         let (mut obs, _) = env.reset(1_000_000).unwrap();
         let mut outcomes: std::collections::HashMap<Outcome, usize> = Default::default();
         let mut turns = 0;

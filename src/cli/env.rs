@@ -42,7 +42,7 @@ pub struct InspectArgs {
     /// The checkpoint to drive with (default: RUN/checkpoints/last.ckpt).
     #[arg(long, requires = "run")]
     pub checkpoint: Option<PathBuf>,
-    /// Drive the agents with a scripted baseline instead (random, idle, cruise:V).
+    /// Drive the agents with a scripted baseline instead (random, idle, cruise:V, yield:V).
     #[arg(long, conflicts_with = "run", default_value = "cruise:4")]
     pub baseline: String,
     /// The episode's seed.
@@ -106,7 +106,7 @@ fn inspect(args: InspectArgs) -> anyhow::Result<()> {
         }
         None => {
             let b: Baseline = args.baseline.parse()?;
-            Box::new(ScriptedPolicy::new(b, env.speed_gauge())?)
+            Box::new(ScriptedPolicy::new(b, env.driver_gauge())?)
         }
     };
     let mut view = Inspector {

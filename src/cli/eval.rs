@@ -1,5 +1,5 @@
 //! `traco-sumo eval`: evaluate a run's policy (deterministic: the policy mean) or a
-//! scripted baseline (random, idle, cruise:V), on a run's environment or a net; print a table, write JSON, and with several `--agents` the
+//! scripted baseline (random, idle, cruise:V, yield:V), on a run's environment or a net; print a table, write JSON, and with several `--agents` the
 //! generalisation curve (CSV and PNG).
 
 use std::path::PathBuf;
@@ -39,7 +39,8 @@ pub struct EvalArgs {
     #[arg(long, conflicts_with_all = ["baseline", "random"])]
     pub checkpoint: Option<PathBuf>,
     /// Evaluate a scripted baseline instead: `random` (uniform actions), `idle` (stand
-    /// still) or `cruise:V` (hold V m/s, no lateral action).
+    /// still), `cruise:V` (hold V m/s, no lateral action) or `yield:V` (cruise:V that stops
+    /// for what its lidar sees in its path).
     #[arg(long, value_name = "NAME")]
     pub baseline: Option<String>,
     /// Same as `--baseline random`.
@@ -118,7 +119,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         let mut progress = EvalProgress::new(args.episodes);
         let report = match (&checkpoint, baseline) {
             (_, Some(b)) => {
-                let gauge = env.speed_gauge();
+                let gauge = env.driver_gauge();
                 evaluate_baseline(
                     &mut env,
                     b,

@@ -6,6 +6,8 @@
 
 use std::collections::BTreeMap;
 
+use crate::env::lidar::LidarConfig;
+
 /// An agent's id, unique within an episode (also the SUMO vehicle id, `agent<N>`).
 #[derive(
     Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
@@ -79,10 +81,11 @@ pub struct StepResult {
 }
 
 /// What `reset` returns: the first observations and infos, keyed by agent.
-/// How a scripted driver reads its own speed from an observation, and what a longitudinal
-/// action does: the scripted baselines (`eval --baseline cruise:V`) hold a speed with it.
+/// How a scripted driver reads its own speed and its lidar from an observation, and what a
+/// longitudinal action does: the scripted baselines (`eval --baseline cruise:V`, `yield:V`)
+/// drive with it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SpeedGauge {
+pub struct DriverGauge {
     /// Index of the speed value in the observation.
     pub index: usize,
     /// The value there is speed / `max_speed`.
@@ -92,16 +95,31 @@ pub struct SpeedGauge {
     pub max_acceleration: f64,
     pub max_deceleration: f64,
     pub dt: f64,
+    /// Index of lidar ray 0 (straight ahead; the rays go counter-clockwise).
+    pub lidar_start: usize,
+    pub lidar: LidarConfig,
+    /// The agents' body, metres (every agent has the same).
+    pub vehicle_length: f64,
+    pub vehicle_width: f64,
 }
 
-impl SpeedGauge {
+impl DriverGauge {
+    /// Seconds of headway `yield:V` keeps to what is in its path, on top of its braking
+    /// distance.
+    pub const YIELD_HEADWAY: f64 = 1.0;
+    /// Metres of gap `yield:V` keeps between bodies when stopped.
+    pub const YIELD_GAP: f64 = 2.0;
+
+    /// The speed read from `obs`, m/s.
+    pub fn speed(&self, obs: &[f32]) -> f64 {
+        obs.get(self.index)
+            .map_or(0.0, |&x| x as f64 * self.max_speed)
+    }
+
     /// The longitudinal action that brings the speed read from `obs` to `target` m/s in
     /// one step, or as close as the limits allow.
     pub fn action_towards(&self, obs: &[f32], target: f64) -> f32 {
-        let v = obs
-            .get(self.index)
-            .map_or(0.0, |&x| x as f64 * self.max_speed);
-        self.action_from(v, target)
+        self.action_from(self.speed(obs), target)
     }
 
     /// The longitudinal action that takes speed `v` to `target` m/s in one step, clipped.
@@ -113,6 +131,35 @@ impl SpeedGauge {
             dv / self.max_deceleration
         };
         a.clamp(-1.0, 1.0) as f32
+    }
+
+    /// The `yield:V` driver's longitudinal action: hold `target` m/s, but stop for anything
+    /// the lidar sees in the ego's path: a corridor one body wide (plus the other's half
+    /// width) straight ahead, as long as the braking distance at full deceleration plus
+    /// [`Self::YIELD_HEADWAY`] seconds and [`Self::YIELD_GAP`] metres. It reads only what a
+    /// learned policy reads (speed and lidar), so it says what a rule on the same
+    /// observation reaches. Rays start at the body centre; a hit is the other body's edge.
+    pub fn yield_action(&self, obs: &[f32], target: f64) -> f32 {
+        let v = self.speed(obs);
+        let reach = self.vehicle_length / 2.0
+            + Self::YIELD_GAP
+            + v * Self::YIELD_HEADWAY
+            + v * v / (2.0 * self.max_deceleration);
+        let half_corridor = self.vehicle_width;
+        let n = self.lidar.num_rays;
+        let blocked = (0..n).any(|i| {
+            let Some(&reading) = obs.get(self.lidar_start + i) else {
+                return false;
+            };
+            if reading >= 1.0 {
+                return false;
+            }
+            let angle = i as f64 * std::f64::consts::TAU / n as f64;
+            let d = reading as f64 * self.lidar.range;
+            let (ahead, side) = (d * angle.cos(), d * angle.sin());
+            ahead > 0.0 && ahead <= reach && side.abs() <= half_corridor
+        });
+        self.action_from(v, if blocked { 0.0 } else { target })
     }
 }
 
@@ -133,4 +180,64 @@ pub trait ParallelEnv {
 
     /// The ids of the agents currently alive (they must all be given an action).
     fn agents(&self) -> Vec<AgentId>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A gauge over an observation of [speed, 8 lidar rays of 40 m].
+    fn gauge() -> DriverGauge {
+        DriverGauge {
+            index: 0,
+            max_speed: 20.0,
+            max_acceleration: 2.6,
+            max_deceleration: 4.5,
+            dt: 0.1,
+            lidar_start: 1,
+            lidar: LidarConfig::new(8, 40.0),
+            vehicle_length: 4.5,
+            vehicle_width: 1.85,
+        }
+    }
+
+    /// An observation at `speed` m/s whose ray `ray` sees something `metres` away.
+    fn obs(speed: f64, ray: Option<(usize, f64)>) -> Vec<f32> {
+        let mut o = vec![(speed / 20.0) as f32];
+        o.extend((0..8).map(|i| match ray {
+            Some((r, d)) if r == i => (d / 40.0) as f32,
+            _ => 1.0,
+        }));
+        o
+    }
+
+    #[test]
+    fn yield_holds_its_speed_on_a_free_road() {
+        let g = gauge();
+        assert_eq!(g.yield_action(&obs(8.0, None), 8.0), 0.0);
+        assert!(g.yield_action(&obs(4.0, None), 8.0) > 0.0);
+        // Something close beside (ray 2 points left) or behind (ray 4) is not in the path.
+        assert_eq!(g.yield_action(&obs(8.0, Some((2, 3.0))), 8.0), 0.0);
+        assert_eq!(g.yield_action(&obs(8.0, Some((4, 5.0))), 8.0), 0.0);
+    }
+
+    #[test]
+    fn yield_stops_for_what_is_in_its_path_within_its_reach() {
+        let g = gauge();
+        // At 8 m/s the reach is 2.25 + 2 + 8 + 64 / 9 = 19.4 m.
+        assert_eq!(g.yield_action(&obs(8.0, Some((0, 15.0))), 8.0), -1.0);
+        assert_eq!(g.yield_action(&obs(8.0, Some((0, 25.0))), 8.0), 0.0);
+        // Standing with a car ahead: stay (no creeping into it).
+        assert_eq!(g.yield_action(&obs(0.0, Some((0, 4.0))), 8.0), 0.0);
+        // Ray 1 points 45 degrees left: 2 m ahead and 2 m aside is outside a 1.85 m corridor.
+        assert_eq!(
+            g.yield_action(&obs(8.0, Some((1, 2.0 * 2f64.sqrt()))), 8.0),
+            0.0
+        );
+        // ... 1.2 m aside is inside it.
+        assert_eq!(
+            g.yield_action(&obs(8.0, Some((1, 1.2 * 2f64.sqrt()))), 8.0),
+            -1.0
+        );
+    }
 }

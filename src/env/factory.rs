@@ -209,10 +209,10 @@ fn sumo_config_of(
 impl AnyEnv {
     /// How a scripted driver reads its speed (`None` for the synthetic track, whose
     /// observation has no speed in m/s).
-    pub fn speed_gauge(&self) -> Option<crate::env::api::SpeedGauge> {
+    pub fn driver_gauge(&self) -> Option<crate::env::api::DriverGauge> {
         match self {
             AnyEnv::Synthetic(_) => None,
-            AnyEnv::Sumo(e) => Some(e.core().speed_gauge()),
+            AnyEnv::Sumo(e) => Some(e.core().driver_gauge()),
         }
     }
 }

@@ -181,6 +181,11 @@ impl ObservationLayout {
         self.edge_values() + 1
     }
 
+    /// Index of the first lidar reading (ray 0, straight ahead).
+    pub fn lidar_start(&self) -> usize {
+        self.size() - self.lidar.num_rays - if self.toll_flags { 2 } else { 0 }
+    }
+
     /// Total length of the observation vector.
     pub fn size(&self) -> usize {
         FIXED_EGO_VALUES

@@ -57,7 +57,7 @@ pub struct Grid {
     /// trained on every scenario that gives no list of its own.
     #[serde(default)]
     pub algorithms: Vec<String>,
-    /// Evaluation-only cells (`eval --baseline NAME`: `random`, `idle`, `cruise:V`), one
+    /// Evaluation-only cells (`eval --baseline NAME`: `random`, `idle`, `cruise:V`, `yield:V`), one
     /// per scenario (with the first seed as SUMO's): a baseline does not learn, and every
     /// cell is evaluated on the same episodes, so more seeds would repeat the same numbers.
     #[serde(default)]

@@ -17,7 +17,7 @@ use super::{
     build_learner, ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnConfig,
     LearnError, Learner, Model, Rollout, UpdateStats,
 };
-use crate::env::api::{AgentId, ParallelEnv, SpeedGauge};
+use crate::env::api::{AgentId, DriverGauge, ParallelEnv};
 
 /// Mean and (population) standard deviation over episodes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -179,15 +179,18 @@ pub enum Baseline {
     Idle,
     /// Hold this speed (m/s) with no lateral action: a cruise control that follows its lane.
     Cruise(f64),
+    /// `cruise:V` that stops for anything its lidar sees in its path
+    /// ([`DriverGauge::yield_action`]): a rule on the learned policies' own observation.
+    Yield(f64),
 }
 
 impl Baseline {
     /// The names `--baseline` takes.
-    pub const NAMES: &'static str = "random, idle, cruise:V (V in m/s, e.g. cruise:4)";
+    pub const NAMES: &'static str = "random, idle, cruise:V, yield:V (V in m/s, e.g. cruise:4)";
 
-    /// Whether the policy needs to read its speed from the observation.
-    pub fn needs_speed(self) -> bool {
-        matches!(self, Baseline::Cruise(_))
+    /// Whether the policy needs to read its speed (and lidar) from the observation.
+    pub fn needs_gauge(self) -> bool {
+        matches!(self, Baseline::Cruise(_) | Baseline::Yield(_))
     }
 }
 
@@ -197,6 +200,7 @@ impl std::fmt::Display for Baseline {
             Baseline::Random => f.write_str("random"),
             Baseline::Idle => f.write_str("idle"),
             Baseline::Cruise(v) => write!(f, "cruise:{v}"),
+            Baseline::Yield(v) => write!(f, "yield:{v}"),
         }
     }
 }
@@ -214,16 +218,20 @@ impl std::str::FromStr for Baseline {
             "random" => Ok(Baseline::Random),
             "idle" => Ok(Baseline::Idle),
             _ => {
-                let v: f64 = s
-                    .strip_prefix("cruise:")
-                    .ok_or_else(bad)?
-                    .parse()
-                    .map_err(|_| bad())?;
+                let (make, speed): (fn(f64) -> Baseline, &str) =
+                    if let Some(v) = s.strip_prefix("cruise:") {
+                        (Baseline::Cruise, v)
+                    } else if let Some(v) = s.strip_prefix("yield:") {
+                        (Baseline::Yield, v)
+                    } else {
+                        return Err(bad());
+                    };
+                let v: f64 = speed.parse().map_err(|_| bad())?;
                 if v.is_finite() && v >= 0.0 {
-                    Ok(Baseline::Cruise(v))
+                    Ok(make(v))
                 } else {
                     Err(LearnError::Config(format!(
-                        "baseline {s:?}: the cruise speed must be a number >= 0 (m/s)"
+                        "baseline {s:?}: the speed must be a number >= 0 (m/s)"
                     )))
                 }
             }
@@ -235,7 +243,7 @@ impl std::str::FromStr for Baseline {
 pub fn evaluate_baseline<E: ParallelEnv>(
     env: &mut E,
     baseline: Baseline,
-    gauge: Option<SpeedGauge>,
+    gauge: Option<DriverGauge>,
     agents: Option<usize>,
     episodes: usize,
     seed: u64,
@@ -251,14 +259,14 @@ pub fn evaluate_baseline<E: ParallelEnv>(
 /// A scripted baseline as a learner that does not learn.
 pub struct ScriptedPolicy {
     baseline: Baseline,
-    gauge: Option<SpeedGauge>,
+    gauge: Option<DriverGauge>,
     model: Model,
 }
 
 impl ScriptedPolicy {
     /// The policy of `baseline`; `cruise` needs a `gauge`.
-    pub fn new(baseline: Baseline, gauge: Option<SpeedGauge>) -> Result<Self, LearnError> {
-        if baseline.needs_speed() && gauge.is_none() {
+    pub fn new(baseline: Baseline, gauge: Option<DriverGauge>) -> Result<Self, LearnError> {
+        if baseline.needs_gauge() && gauge.is_none() {
             return Err(LearnError::Config(format!(
                 "the {baseline} baseline reads the speed from the observation, which this \
                  environment does not provide (use a SUMO network)"
@@ -296,7 +304,8 @@ impl Learner for ScriptedPolicy {
                     ),
                     (Baseline::Idle, _) => ([-1.0, 0.0], 0.0),
                     (Baseline::Cruise(v), Some(g)) => ([g.action_towards(&state.obs, v), 0.0], 0.0),
-                    (Baseline::Cruise(_), None) => ([0.0, 0.0], 0.0),
+                    (Baseline::Yield(v), Some(g)) => ([g.yield_action(&state.obs, v), 0.0], 0.0),
+                    (Baseline::Cruise(_) | Baseline::Yield(_), None) => ([0.0, 0.0], 0.0),
                 };
                 Decision {
                     raw_action,

@@ -26,7 +26,7 @@ use rand_chacha::ChaCha8Rng;
 pub use config::SumoEnvConfig;
 
 use crate::env::api::{
-    Action, AgentId, AgentInfo, Observation, Outcome, ParallelEnv, ResetOutput, SpeedGauge,
+    Action, AgentId, AgentInfo, DriverGauge, Observation, Outcome, ParallelEnv, ResetOutput,
     StepResult,
 };
 use crate::env::geometry::OrientedRect;
@@ -312,11 +312,15 @@ impl SumoCore {
         self.builder.size()
     }
 
-    /// How the ego speed is read from an observation and what actions do to it.
-    pub fn speed_gauge(&self) -> SpeedGauge {
-        SpeedGauge {
+    /// How the ego speed and lidar are read from an observation and what actions do to them.
+    pub fn driver_gauge(&self) -> DriverGauge {
+        DriverGauge {
             index: self.builder.layout().speed_index(),
             max_speed: self.scenario.vehicle.max_speed,
+            lidar_start: self.builder.layout().lidar_start(),
+            lidar: self.builder.layout().lidar,
+            vehicle_length: self.scenario.vehicle.length,
+            vehicle_width: self.scenario.vehicle.width,
             max_acceleration: self.control.max_acceleration,
             max_deceleration: self.control.max_deceleration,
             dt: self.control.dt,
