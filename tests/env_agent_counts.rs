@@ -91,6 +91,7 @@ fn more_agents_than_slots_is_a_clear_error() {
         },
         agents: Some(slots + 1),
         horizon: None,
+        reward: Default::default(),
         seed: 0,
     };
     let err = build_envs(&spec, 1).unwrap_err().to_string();

@@ -97,6 +97,36 @@ fn rear_car_at_full_throttle_crashes_into_the_front_one() {
     );
 }
 
+/// `reward.crash_penalty` (`[env.reward]` in a run config) replaces the reference's 10.
+#[test]
+fn the_crash_penalty_is_configurable() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut config = line_scenario(dir.path(), 2);
+    config.reward.crash_penalty = Some(30.0);
+    let mut env = SumoEnv::new(config).unwrap();
+    env.reset(5).unwrap();
+    let ids = ids_by_x(&env);
+    let (rear, front) = (ids[0].clone(), ids[1].clone());
+    let (o, r, _) = run_until_done(
+        &mut env,
+        &rear,
+        move |id| {
+            if *id == front {
+                [-1.0, 0.0]
+            } else {
+                [1.0, 0.0]
+            }
+        },
+        400,
+    );
+    assert_eq!((o, r), (Outcome::Crash, -30.0));
+    // A negative penalty would be a reward: refused before any SUMO starts.
+    let mut config = line_scenario(dir.path(), 2);
+    config.reward.crash_penalty = Some(-1.0);
+    let err = SumoEnv::new(config).unwrap_err().to_string();
+    assert!(err.contains("reward.crash_penalty"), "{err}");
+}
+
 /// Metres from the agent's front bumper to the end of its lane, from SUMO's own report of
 /// its lane and lane position (the raw TraCI values) and the net's lane length.
 fn remaining_on_lane(env: &SumoEnv, id: &AgentId) -> f64 {

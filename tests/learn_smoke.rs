@@ -106,6 +106,34 @@ fn every_algorithm_trains_a_few_iterations() {
                 assert!(rows.iter().all(|r| r.aux_loss == 0.0), "{algo}")
             }
         }
+        // The team diagnostics exist where the algorithm has the part they measure, and
+        // are finite; elsewhere the cells stay empty.
+        let finite = |x: Option<f64>| x.is_some_and(f64::is_finite);
+        for r in &rows {
+            let t = &r.team;
+            let expected = match algo {
+                AlgorithmName::Traco => [true, true, true, true],
+                AlgorithmName::TracoNocaf => [true, false, false, false],
+                AlgorithmName::Copo => [true, false, false, true],
+                AlgorithmName::Ippo | AlgorithmName::Mfpo => [false; 4],
+            };
+            let measured = [
+                t.team_explained_variance,
+                t.q_explained_variance,
+                t.team_advantage_scale,
+                t.team_advantage_corr,
+            ];
+            for (k, (m, e)) in measured.iter().zip(expected).enumerate() {
+                assert_eq!(m.is_some(), e, "{algo}: team column {k} = {m:?}");
+                assert!(m.is_none() || finite(*m), "{algo}: team column {k} = {m:?}");
+            }
+        }
+        if algo == AlgorithmName::Traco {
+            assert!(
+                rows.iter().any(|r| r.team.team_advantage_scale > Some(0.0)),
+                "traco: the counterfactual term never moved the advantage"
+            );
+        }
         let eval = trainer.evaluate(2, 500).unwrap();
         assert_eq!(eval.len(), 2);
         assert!(eval.iter().all(|e| e.spawned > 0 && e.length > 0));

@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use super::api::{Action, AgentId, AgentInfo, Observation, ParallelEnv, StepResult};
 use super::error::EnvError;
+use super::reward::RewardOverrides;
 use super::sumo::{SumoEnv, SumoEnvConfig};
 use super::synthetic::{SyntheticConfig, SyntheticError, SyntheticTrack};
 use crate::scenario::bundled::{resolve_net, NetLookupError};
@@ -86,6 +87,8 @@ pub struct EnvSpec {
     pub agents: Option<usize>,
     /// Episode horizon in steps; `None` keeps the scenario's.
     pub horizon: Option<usize>,
+    /// Changes to the scenario's reward (SUMO nets only).
+    pub reward: RewardOverrides,
     /// Base seed of the env's own randomness (SUMO's `--seed`); episodes are reset with the
     /// learner's episode seeds.
     pub seed: u64,
@@ -135,6 +138,11 @@ pub fn build_envs(spec: &EnvSpec, count: usize) -> Result<Vec<AnyEnv>, FactoryEr
 }
 
 fn build_synthetic(spec: &EnvSpec) -> Result<AnyEnv, FactoryError> {
+    if !spec.reward.is_empty() {
+        return Err(FactoryError::Invalid(
+            "env.reward changes a SUMO scenario's reward; the synthetic track has its own".into(),
+        ));
+    }
     let mut config = SyntheticConfig::default();
     if let Some(n) = spec.agents {
         if n == 0 {
@@ -202,6 +210,7 @@ fn sumo_config_of(
         num_agents: spec.agents,
         horizon,
         sumo_seed: spec.seed,
+        reward: spec.reward,
         ..SumoEnvConfig::default()
     })
 }

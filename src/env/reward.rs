@@ -11,6 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::env::api::Outcome;
+use crate::env::error::EnvError;
 use crate::scenario::ScenarioKind;
 
 /// The tollgate's speed rule.
@@ -78,6 +79,78 @@ impl RewardConfig {
             },
             _ => RewardConfig::default(),
         }
+    }
+}
+
+/// Changes to a scenario's reward (`[env.reward]` in a run config): each key set replaces
+/// that value of the scenario's [`RewardConfig`]; unset keys keep the reference's.
+///
+/// ```
+/// let o: traco_sumo::env::reward::RewardOverrides = toml::from_str("crash_penalty = 30").unwrap();
+/// let mut r = traco_sumo::env::reward::RewardConfig::default();
+/// o.apply(&mut r).unwrap();
+/// assert_eq!((r.crash_penalty, r.success_reward), (30.0, 10.0));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardOverrides {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub driving_weight: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_weight: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub success_reward: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crash_penalty: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub out_of_road_penalty: Option<f64>,
+}
+
+impl RewardOverrides {
+    /// No key set: the scenario's reward as it is.
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Replaces the values set here; every one must be a finite number >= 0 (penalties are
+    /// subtracted, so a negative one would be a reward).
+    pub fn apply(&self, reward: &mut RewardConfig) -> Result<(), EnvError> {
+        let fields = [
+            (
+                "reward.driving_weight",
+                self.driving_weight,
+                &mut reward.driving_weight,
+            ),
+            (
+                "reward.speed_weight",
+                self.speed_weight,
+                &mut reward.speed_weight,
+            ),
+            (
+                "reward.success_reward",
+                self.success_reward,
+                &mut reward.success_reward,
+            ),
+            (
+                "reward.crash_penalty",
+                self.crash_penalty,
+                &mut reward.crash_penalty,
+            ),
+            (
+                "reward.out_of_road_penalty",
+                self.out_of_road_penalty,
+                &mut reward.out_of_road_penalty,
+            ),
+        ];
+        for (field, value, target) in fields {
+            if let Some(v) = value {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(EnvError::config(field, v, "must be a finite number >= 0"));
+                }
+                *target = v;
+            }
+        }
+        Ok(())
     }
 }
 

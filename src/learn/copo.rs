@@ -36,8 +36,8 @@ use super::nets::Mlp;
 use super::optim::Adam;
 use super::policy::{decide, standard_normal, GaussianPolicy};
 use super::ppo::{
-    actor_terms, clipped_surrogate, explained_variance, normalise, permutation, run_epochs,
-    value_loss, MinibatchLoss,
+    actor_terms, clipped_surrogate, correlation, explained_variance, normalise, permutation,
+    run_epochs, value_loss, MinibatchLoss,
 };
 use super::{
     ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
@@ -336,6 +336,12 @@ impl Learner for Copo {
         stats.aux_loss = -meta_total / self.config.copo.meta_iterations.max(1) as f64;
         stats.advantage_mean = mean(&to_vec(&adv));
         stats.explained_variance = explained_variance(&to_vec(&v_ind), &to_vec(&ret_ind));
+        stats.team = super::TeamStats {
+            team_explained_variance: (n > 0)
+                .then(|| explained_variance(&to_vec(&v_nei), &to_vec(&ret_nei))),
+            team_advantage_corr: correlation(&to_vec(&a_nei), &to_vec(&a_ind)),
+            ..Default::default()
+        };
         Ok(stats)
     }
 

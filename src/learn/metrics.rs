@@ -64,16 +64,25 @@ pub struct ProgressRow {
     pub explained_variance: f64,
     /// Environment steps per second over this iteration (collection + update).
     pub steps_per_second: f64,
+    /// The team diagnostics of the update ([`crate::learn::TeamStats`]): empty cells where
+    /// the algorithm has no such part, and in rows written before these columns existed.
+    pub team: crate::learn::TeamStats,
 }
 
 impl ProgressRow {
     /// The CSV header, matching [`ProgressRow::csv_line`].
-    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,kl,kl_coeff,explained_variance,steps_per_second";
+    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,kl,kl_coeff,explained_variance,steps_per_second,team_explained_variance,q_explained_variance,team_advantage_scale,team_advantage_corr";
+
+    /// The number of columns of rows written before the team diagnostics existed (such
+    /// rows still parse, with empty team columns).
+    pub const CSV_COLUMNS_BEFORE_TEAM: usize = 18;
 
     /// The row as one CSV line (no newline).
     pub fn csv_line(&self) -> String {
+        let cell = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6}"));
+        let t = &self.team;
         format!(
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2}",
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2},{},{},{},{}",
             self.iteration,
             self.env_steps,
             self.agent_steps,
@@ -91,7 +100,11 @@ impl ProgressRow {
             self.kl,
             self.kl_coeff,
             self.explained_variance,
-            self.steps_per_second
+            self.steps_per_second,
+            cell(t.team_explained_variance),
+            cell(t.q_explained_variance),
+            cell(t.team_advantage_scale),
+            cell(t.team_advantage_corr),
         )
     }
 }

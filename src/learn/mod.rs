@@ -163,6 +163,26 @@ pub struct UpdateStats {
     pub advantage_mean: f64,
     /// Number of agent-steps in the update.
     pub samples: usize,
+    /// What the learner's extra critics and advantage terms do (TraCo, CoPO); `None` where
+    /// an algorithm has no such part.
+    pub team: TeamStats,
+}
+
+/// Diagnostics of the team parts of a learner, measured before the update on its batch: do
+/// the team critics fit, and how much does the team term move the advantage?
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct TeamStats {
+    /// Explained variance of the team value (TraCo's V_tot on the domain returns, CoPO's
+    /// neighbourhood critic on the neighbourhood returns).
+    pub team_explained_variance: Option<f64>,
+    /// TraCo: explained variance of Q_tot on its eq.-10 targets, at the taken actions.
+    pub q_explained_variance: Option<f64>,
+    /// TraCo: std of the counterfactual term alpha A^D / (1 + n_i) over the std of A^s
+    pub team_advantage_scale: Option<f64>,
+    /// Correlation of the team advantage with the ego's own (TraCo: A^D with A^s, CoPO: the
+    /// neighbourhood advantage with the individual one): near 1, the team term repeats the ego's own
+    /// signal; near 0, it adds another one (or noise).
+    pub team_advantage_corr: Option<f64>,
 }
 
 /// A multi-agent learner: one policy shared by all agents, plus the algorithm's critics.

@@ -134,6 +134,33 @@ pub fn value_loss(new_value: &Tensor, old_value: &Tensor, returns: &Tensor, clip
     }
 }
 
+/// Standard deviation of `x` (population), 0 for fewer than 2 values.
+pub fn std_dev(x: &[f32]) -> f64 {
+    if x.len() < 2 {
+        return 0.0;
+    }
+    let m = x.iter().map(|&v| v as f64).sum::<f64>() / x.len() as f64;
+    (x.iter().map(|&v| (v as f64 - m).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// Pearson correlation of `a` and `b`; `None` when either is constant (or too short).
+pub fn correlation(a: &[f32], b: &[f32]) -> Option<f64> {
+    let n = a.len().min(b.len());
+    let (sa, sb) = (std_dev(&a[..n]), std_dev(&b[..n]));
+    if sa <= 1e-12 || sb <= 1e-12 {
+        return None;
+    }
+    let ma = a[..n].iter().map(|&v| v as f64).sum::<f64>() / n as f64;
+    let mb = b[..n].iter().map(|&v| v as f64).sum::<f64>() / n as f64;
+    let cov = a[..n]
+        .iter()
+        .zip(&b[..n])
+        .map(|(&x, &y)| (x as f64 - ma) * (y as f64 - mb))
+        .sum::<f64>()
+        / n as f64;
+    Some(cov / (sa * sb))
+}
+
 /// 1 - Var(returns - values) / Var(returns): 1 for a perfect critic, 0 for one that predicts
 /// the mean, negative for worse. 0 when the returns do not vary.
 pub fn explained_variance(values: &[f32], returns: &[f32]) -> f64 {
@@ -401,6 +428,17 @@ mod tests {
         assert!((k.coeff() - 0.15).abs() < 1e-6);
         // The coefficient is a variable of the store (checkpoints carry it).
         assert!(vs.variables().contains_key("ppo.kl_coeff"));
+    }
+
+    #[test]
+    fn correlation_and_spread() {
+        let a = [1.0f32, 2.0, 3.0, 4.0];
+        assert!((correlation(&a, &[2.0, 4.0, 6.0, 8.0]).unwrap() - 1.0).abs() < 1e-9);
+        assert!((correlation(&a, &[4.0, 3.0, 2.0, 1.0]).unwrap() + 1.0).abs() < 1e-9);
+        assert!(correlation(&a, &[1.0, -1.0, -1.0, 1.0]).unwrap().abs() < 1e-9);
+        assert_eq!(correlation(&a, &[3.0; 4]), None);
+        assert!((std_dev(&a) - 1.25f64.sqrt()).abs() < 1e-9);
+        assert_eq!(std_dev(&[5.0]), 0.0);
     }
 
     #[test]

@@ -26,6 +26,7 @@ use super::trainer::Trainer;
 use super::{LearnConfig, LearnError};
 use crate::env::api::ParallelEnv;
 use crate::env::factory::{EnvSource, EnvSpec};
+use crate::env::reward::RewardOverrides;
 use crate::scenario::ScenarioKind;
 
 /// Errors of run configs and run folders. Each message is complete in itself (no
@@ -117,6 +118,10 @@ pub struct EnvSettings {
     pub agents: Option<usize>,
     /// Episode horizon in steps; default: the scenario's (1000).
     pub horizon: Option<usize>,
+    /// `[env.reward]`: changes to the scenario's reward (`crash_penalty`, ...; SUMO nets
+    /// only). Left out of `config.toml` when empty.
+    #[serde(skip_serializing_if = "RewardOverrides::is_empty")]
+    pub reward: RewardOverrides,
 }
 
 /// A whole run config: `[run]`, `[env]` and `[learn]` (the learner's [`LearnConfig`]).
@@ -244,6 +249,7 @@ impl RunConfig {
             ),
             agents: self.env.agents,
             horizon: self.env.horizon,
+            reward: self.env.reward,
             seed: self.learn.seed,
         }
     }
@@ -453,11 +459,19 @@ impl Drop for RunLock {
 /// Parses one `progress.csv` line written by [`ProgressRow::csv_line`].
 pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
     let f: Vec<&str> = line.trim().split(',').collect();
-    if f.len() != ProgressRow::CSV_HEADER.split(',').count() {
+    let columns = ProgressRow::CSV_HEADER.split(',').count();
+    if f.len() != columns && f.len() != ProgressRow::CSV_COLUMNS_BEFORE_TEAM {
         return None;
     }
     let u = |i: usize| f[i].parse::<u64>().ok();
     let x = |i: usize| f[i].parse::<f64>().ok();
+    // A team cell: absent (an older row) or empty is None, anything else must parse.
+    let t = |i: usize| -> Option<Option<f64>> {
+        match f.get(i) {
+            None | Some(&"") => Some(None),
+            Some(s) => s.parse::<f64>().ok().map(Some),
+        }
+    };
     Some(ProgressRow {
         iteration: u(0)?,
         env_steps: u(1)?,
@@ -477,6 +491,12 @@ pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
         kl_coeff: x(15)?,
         explained_variance: x(16)?,
         steps_per_second: x(17)?,
+        team: crate::learn::TeamStats {
+            team_explained_variance: t(18)?,
+            q_explained_variance: t(19)?,
+            team_advantage_scale: t(20)?,
+            team_advantage_corr: t(21)?,
+        },
     })
 }
 
@@ -736,5 +756,24 @@ mod tests {
         assert_eq!(back.iteration, 3);
         assert_eq!(back.env_steps, 300);
         assert_eq!(back.success_rate, 0.25);
+        assert_eq!(back.team, crate::learn::TeamStats::default());
+        let team = crate::learn::TeamStats {
+            team_explained_variance: Some(0.5),
+            q_explained_variance: Some(-0.25),
+            team_advantage_scale: None,
+            team_advantage_corr: Some(0.125),
+        };
+        let row = ProgressRow { team, ..row };
+        assert_eq!(parse_progress_line(&row.csv_line()).unwrap().team, team);
+        // A row written before the team columns existed still parses (a run resumed
+        // across the change), with no team values; a bad team cell does not.
+        let old = row.csv_line();
+        let old: Vec<&str> = old
+            .split(',')
+            .take(ProgressRow::CSV_COLUMNS_BEFORE_TEAM)
+            .collect();
+        let back = parse_progress_line(&old.join(",")).unwrap();
+        assert_eq!((back.iteration, back.team), (3, Default::default()));
+        assert!(parse_progress_line(&format!("{},x,,,", old.join(","))).is_none());
     }
 }

@@ -70,10 +70,12 @@ use super::gae::gae_batch;
 use super::ippo::mean;
 use super::nets::{CrossAttention, Mlp};
 use super::policy::{decide, GaussianPolicy};
-use super::ppo::{explained_variance, policy_terms, run_epochs, value_loss, MinibatchLoss};
+use super::ppo::{
+    correlation, explained_variance, policy_terms, run_epochs, std_dev, value_loss, MinibatchLoss,
+};
 use super::{
     ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
-    UpdateStats,
+    TeamStats, UpdateStats,
 };
 use crate::env::api::AgentId;
 
@@ -623,6 +625,11 @@ impl Learner for Traco {
         // A^D (eq. 5): Q_tot of the taken action against Q_tot of a(z^-), the policy mean
         // under the null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's
         // units), then standardised per minibatch by the PPO core.
+        let q_taken = if caf && n > 0 {
+            Some(self.batch_values(|| self.nets.team.q_tot(&features, &taken, &domain), n))
+        } else {
+            None
+        };
         let adv_d = if caf && n > 0 {
             to_vec(&tch::no_grad(|| {
                 let null_action = self
@@ -713,6 +720,19 @@ impl Learner for Traco {
         // Log.
         stats.advantage_mean = mean(&adv);
         stats.explained_variance = explained_variance(&values, &ret);
+        stats.team = TeamStats {
+            team_explained_variance: (n > 0).then(|| explained_variance(&v_tot, &ret_tot)),
+            q_explained_variance: q_taken.map(|q| explained_variance(&q, &q_target)),
+            team_advantage_scale: (caf && n > 0).then(|| {
+                let term: Vec<f32> = adv.iter().zip(&adv_s).map(|(a, s)| a - s).collect();
+                std_dev(&term) / std_dev(&adv_s).max(1e-12)
+            }),
+            team_advantage_corr: if caf {
+                correlation(&adv_d, &adv_s)
+            } else {
+                None
+            },
+        };
         Ok(stats)
     }
 

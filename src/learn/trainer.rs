@@ -468,6 +468,7 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             explained_variance: stats.explained_variance,
             clip_fraction: stats.clip_fraction,
             steps_per_second: rollout.env_steps as f64 / wall.as_secs_f64().max(1e-9),
+            team: stats.team,
         })
     }
 

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use serde::{Deserialize, Serialize};
 
 use crate::env::neighbourhood::DEFAULT_NEIGHBOUR_RADIUS;
+use crate::env::reward::RewardOverrides;
 
 fn default_net() -> PathBuf {
     PathBuf::from("sumo_nets/tollgate.net.xml")
@@ -102,6 +103,9 @@ pub struct SumoEnvConfig {
     /// Bound on one TraCI round trip, seconds: a hung SUMO counts as lost after it.
     #[serde(default = "default_timeout")]
     pub traci_timeout_s: f64,
+    /// Changes to the scenario's reward (none: the reference's).
+    #[serde(default)]
+    pub reward: RewardOverrides,
 }
 
 impl Default for SumoEnvConfig {

@@ -224,6 +224,7 @@ impl SumoCore {
         };
         let mut reward = RewardConfig::for_scenario(scenario.kind);
         reward.speed_scale = scenario.vehicle.max_speed;
+        config.reward.apply(&mut reward)?;
         if let (Some(t), Some(zone)) = (reward.toll.as_mut(), scenario.toll.as_ref()) {
             t.speed_limit = zone.speed_limit;
             t.max_speed = scenario.vehicle.max_speed;
