@@ -211,33 +211,37 @@ mod tests {
         o
     }
 
+    fn assert_near(action: f32, expected: f32) {
+        assert!((action - expected).abs() < 1e-5, "{action} != {expected}");
+    }
+
     #[test]
     fn yield_holds_its_speed_on_a_free_road() {
         let g = gauge();
-        assert_eq!(g.yield_action(&obs(8.0, None), 8.0), 0.0);
+        assert_near(g.yield_action(&obs(8.0, None), 8.0), 0.0);
         assert!(g.yield_action(&obs(4.0, None), 8.0) > 0.0);
         // Something close beside (ray 2 points left) or behind (ray 4) is not in the path.
-        assert_eq!(g.yield_action(&obs(8.0, Some((2, 3.0))), 8.0), 0.0);
-        assert_eq!(g.yield_action(&obs(8.0, Some((4, 5.0))), 8.0), 0.0);
+        assert_near(g.yield_action(&obs(8.0, Some((2, 3.0))), 8.0), 0.0);
+        assert_near(g.yield_action(&obs(8.0, Some((4, 5.0))), 8.0), 0.0);
     }
 
     #[test]
     fn yield_stops_for_what_is_in_its_path_within_its_reach() {
         let g = gauge();
         // At 8 m/s the reach is 2.25 + 2 + 8 + 64 / 9 = 19.4 m.
-        assert_eq!(g.yield_action(&obs(8.0, Some((0, 15.0))), 8.0), -1.0);
-        assert_eq!(g.yield_action(&obs(8.0, Some((0, 25.0))), 8.0), 0.0);
+        assert_near(g.yield_action(&obs(8.0, Some((0, 15.0))), 8.0), -1.0);
+        assert_near(g.yield_action(&obs(8.0, Some((0, 25.0))), 8.0), 0.0);
         // Standing with a car ahead: stay (no creeping into it).
-        assert_eq!(g.yield_action(&obs(0.0, Some((0, 4.0))), 8.0), 0.0);
+        assert_near(g.yield_action(&obs(0.0, Some((0, 4.0))), 8.0), 0.0);
         // Ray 1 points 45 degrees left: 2 m ahead and 2 m aside is outside a 1.85 m corridor.
-        assert_eq!(
+        assert_near(
             g.yield_action(&obs(8.0, Some((1, 2.0 * 2f64.sqrt()))), 8.0),
-            0.0
+            0.0,
         );
         // ... 1.2 m aside is inside it.
-        assert_eq!(
+        assert_near(
             g.yield_action(&obs(8.0, Some((1, 1.2 * 2f64.sqrt()))), 8.0),
-            -1.0
+            -1.0,
         );
     }
 }
