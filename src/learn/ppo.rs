@@ -134,31 +134,44 @@ pub fn value_loss(new_value: &Tensor, old_value: &Tensor, returns: &Tensor, clip
     }
 }
 
+/// Mean and (population) variance of `x`; (0, 0) for an empty slice.
+fn mean_variance(x: impl ExactSizeIterator<Item = f64> + Clone) -> (f64, f64) {
+    let n = x.len();
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let m = x.clone().sum::<f64>() / n as f64;
+    (m, x.map(|v| (v - m).powi(2)).sum::<f64>() / n as f64)
+}
+
+fn as_f64(x: &[f32]) -> impl ExactSizeIterator<Item = f64> + Clone + '_ {
+    x.iter().map(|&v| v as f64)
+}
+
 /// Standard deviation of `x` (population), 0 for fewer than 2 values.
 pub fn std_dev(x: &[f32]) -> f64 {
     if x.len() < 2 {
         return 0.0;
     }
-    let m = x.iter().map(|&v| v as f64).sum::<f64>() / x.len() as f64;
-    (x.iter().map(|&v| (v as f64 - m).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
+    mean_variance(as_f64(x)).1.sqrt()
 }
 
 /// Pearson correlation of `a` and `b`; `None` when either is constant (or too short).
 pub fn correlation(a: &[f32], b: &[f32]) -> Option<f64> {
     let n = a.len().min(b.len());
-    let (sa, sb) = (std_dev(&a[..n]), std_dev(&b[..n]));
-    if sa <= 1e-12 || sb <= 1e-12 {
+    let ((ma, va), (mb, vb)) = (
+        mean_variance(as_f64(&a[..n])),
+        mean_variance(as_f64(&b[..n])),
+    );
+    if n < 2 || va.sqrt() <= 1e-12 || vb.sqrt() <= 1e-12 {
         return None;
     }
-    let ma = a[..n].iter().map(|&v| v as f64).sum::<f64>() / n as f64;
-    let mb = b[..n].iter().map(|&v| v as f64).sum::<f64>() / n as f64;
-    let cov = a[..n]
-        .iter()
-        .zip(&b[..n])
-        .map(|(&x, &y)| (x as f64 - ma) * (y as f64 - mb))
+    let cov = as_f64(&a[..n])
+        .zip(as_f64(&b[..n]))
+        .map(|(x, y)| (x - ma) * (y - mb))
         .sum::<f64>()
         / n as f64;
-    Some(cov / (sa * sb))
+    Some(cov / (va * vb).sqrt())
 }
 
 /// 1 - Var(returns - values) / Var(returns): 1 for a perfect critic, 0 for one that predicts
@@ -168,19 +181,15 @@ pub fn explained_variance(values: &[f32], returns: &[f32]) -> f64 {
     if n < 2 {
         return 0.0;
     }
-    let var = |x: &mut dyn Iterator<Item = f64>| {
-        let v: Vec<f64> = x.collect();
-        let m = v.iter().sum::<f64>() / v.len() as f64;
-        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64
-    };
-    let var_ret = var(&mut returns[..n].iter().map(|&r| r as f64));
+    let var_ret = mean_variance(as_f64(&returns[..n])).1;
     if var_ret <= 1e-12 {
         return 0.0;
     }
-    let var_err = var(&mut returns[..n]
+    let errors = returns[..n]
         .iter()
         .zip(&values[..n])
-        .map(|(&r, &v)| (r - v) as f64));
+        .map(|(&r, &v)| (r - v) as f64);
+    let var_err = mean_variance(errors).1;
     1.0 - var_err / var_ret
 }
 

@@ -80,13 +80,15 @@ use super::{
 use crate::env::api::AgentId;
 
 /// Eq. (5): A^D = Q(a_taken) - Q(a_null), with `q` evaluating the team value for the
-/// agent's own action while everything else (state, others' actions) is held fixed.
+/// agent's own action while everything else (state, others' actions) is held fixed;
+/// `q_taken` is Q at the taken action, evaluated once by the caller (the update also logs
+/// how well it fits).
 pub fn counterfactual_advantage(
     q: impl Fn(&Tensor) -> Tensor,
-    taken: &Tensor,
+    q_taken: &Tensor,
     null_order_action: &Tensor,
 ) -> Tensor {
-    q(taken) - q(null_order_action)
+    q_taken - q(null_order_action)
 }
 
 /// Eq. (6) with A^D in one agent's units: A = A^s + alpha A^D / (1 + n_i), n_i the number
@@ -625,13 +627,10 @@ impl Learner for Traco {
         // A^D (eq. 5): Q_tot of the taken action against Q_tot of a(z^-), the policy mean
         // under the null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's
         // units), then standardised per minibatch by the PPO core.
-        let q_taken = if caf && n > 0 {
-            Some(self.batch_values(|| self.nets.team.q_tot(&features, &taken, &domain), n))
-        } else {
-            None
-        };
-        let adv_d = if caf && n > 0 {
-            to_vec(&tch::no_grad(|| {
+        let (adv_d, q_taken) = if caf && n > 0 {
+            let (adv_d, q_taken) = tch::no_grad(|| {
+                let q = |a: &Tensor| self.nets.team.q_tot(&features, a, &domain);
+                let q_taken = q(&taken);
                 let null_action = self
                     .nets
                     .actor
@@ -640,14 +639,11 @@ impl Learner for Traco {
                         1,
                     ))
                     .clamp(-1.0, 1.0);
-                counterfactual_advantage(
-                    |a| self.nets.team.q_tot(&features, a, &domain),
-                    &taken,
-                    &null_action,
-                )
-            }))
+                (counterfactual_advantage(q, &q_taken, &null_action), q_taken)
+            });
+            (to_vec(&adv_d), Some(to_vec(&q_taken)))
         } else {
-            vec![0.0; n]
+            (vec![0.0; n], None)
         };
         let nb = &self.config.neighbourhood;
         let domain_sizes: Vec<f32> = states
@@ -765,7 +761,7 @@ mod tests {
         };
         let taken = Tensor::of_slice(&[0.5f32, -0.5, 1.0, 1.0]).reshape(&[2, 2]);
         let null = Tensor::of_slice(&[0.0f32, 0.0, 0.0, 0.0]).reshape(&[2, 2]);
-        let ad = to_vec(&counterfactual_advantage(q, &taken, &null));
+        let ad = to_vec(&counterfactual_advantage(q, &q(&taken), &null));
         // sample 0: Q(taken) = 0 + 3, Q(null) = -0.5 + 3 -> 0.5
         // sample 1: Q(taken) = -(0.25 + 2.25) - 1 = -3.5, Q(null) = -0.5 - 1 -> -2.0
         assert!(
@@ -912,7 +908,7 @@ mod tests {
         };
         let null = Tensor::of_slice(&[0.2f32, 0.0, 0.2, 0.0]).reshape(&[2, 2]);
         let taken = Tensor::of_slice(&[0.75f32, 0.0, -0.6, 0.0]).reshape(&[2, 2]);
-        let ad = to_vec(&counterfactual_advantage(q, &taken, &null));
+        let ad = to_vec(&counterfactual_advantage(q, &q(&taken), &null));
         assert!(ad[0] > 0.0 && ad[1] < 0.0, "{ad:?}");
     }
 
