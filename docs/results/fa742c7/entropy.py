@@ -1,0 +1,33 @@
+#!/usr/bin/env python3
+"""Training curves side by side, per bucket of env steps: each run's mean policy entropy and
+reward per agent-step (progress.csv), and where logged the counterfactual term's scale
+(team_advantage_scale).  Usage: entropy.py BUCKET RUN [RUN ...]"""
+import csv
+import sys
+
+
+def buckets(path, size):
+    out = {}
+    for r in csv.DictReader(open(path)):
+        out.setdefault((int(r["env_steps"]) - 1) // size, []).append(r)
+    return out
+
+
+def cell(rows):
+    if not rows:
+        return "-"
+    m = lambda c: sum(float(x[c]) for x in rows) / len(rows)
+    s = f"{m('entropy'):.2f} / {m('mean_reward'):.3f}"
+    scale = [float(x["team_advantage_scale"]) for x in rows if x.get("team_advantage_scale")]
+    if scale:
+        s += f" / {sum(scale) / len(scale):.3f}"
+    return s
+
+
+size = int(sys.argv[1])
+runs = sys.argv[2:]
+data = [buckets(f"{r}/progress.csv", size) for r in runs]
+print("| env steps | " + " | ".join(r.rstrip("/").split("/")[-1] for r in runs) + " |")
+print("|---" * (len(runs) + 1) + "|")
+for k in sorted(set().union(*data)):
+    print(f"| {k * size}-{(k + 1) * size} | " + " | ".join(cell(d.get(k)) for d in data) + " |")
