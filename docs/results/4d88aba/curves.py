@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Training curves side by side: per bucket of env steps, each run's mean training success,
 safety and reward per agent-step (progress.csv), and where logged the counterfactual term's
-scale (team_advantage_scale).  Usage: curves.py BUCKET RUN [RUN ...]"""
+scale (team_advantage_scale).  With --entropy, the policy entropy replaces success and safety
+(entropy / reward per agent-step [/ scale]).  Usage: curves.py [--entropy] BUCKET RUN [RUN ...]"""
 import csv
 import sys
 
@@ -17,15 +18,22 @@ def cell(rows):
     if not rows:
         return "-"
     m = lambda c: sum(float(x[c]) for x in rows) / len(rows)
-    s = f"{m('success_rate'):.3f} / {m('safety'):.3f} / {m('mean_reward'):.3f}"
+    if ENTROPY:
+        s = f"{m('entropy'):.2f} / {m('mean_reward'):.3f}"
+    else:
+        s = f"{m('success_rate'):.3f} / {m('safety'):.3f} / {m('mean_reward'):.3f}"
     scale = [float(x["team_advantage_scale"]) for x in rows if x.get("team_advantage_scale")]
     if scale:
         s += f" / {sum(scale) / len(scale):.3f}"
     return s
 
 
-size = int(sys.argv[1])
-runs = sys.argv[2:]
+args = sys.argv[1:]
+ENTROPY = args[:1] == ["--entropy"]
+if ENTROPY:
+    args = args[1:]
+size = int(args[0])
+runs = args[1:]
 data = [buckets(f"{r}/progress.csv", size) for r in runs]
 print("| env steps | " + " | ".join(r.rstrip("/").split("/")[-1] for r in runs) + " |")
 print("|---" * (len(runs) + 1) + "|")
