@@ -9,7 +9,9 @@ from collections import defaultdict
 
 
 class Stub:
-    def __init__(self, *a, **k):
+    """Any pickled class: keeps only the state (the checkpoint's name -> tensor dict)."""
+
+    def __init__(self, *_args, **_kwargs):
         self.state = {}
 
     def __setstate__(self, state):
@@ -32,7 +34,9 @@ def shapes(path):
     meta_len = struct.unpack("<Q", data[24:32])[0]
     start = 32 + meta_len
     z = zipfile.ZipFile(io.BytesIO(data[start:]))
-    pkl = [n for n in z.namelist() if n.endswith("data.pkl")][0]
+    pkl = next((n for n in z.namelist() if n.endswith("data.pkl")), None)
+    if pkl is None:
+        sys.exit(f"{path}: its tensor archive has no data.pkl")
     obj = Unpickler(io.BytesIO(z.read(pkl))).load()
     items = (obj if isinstance(obj, dict) else obj.state).items()
     out = {}
