@@ -7,6 +7,7 @@ use std::path::Path;
 use traco_sumo::experiment::grid::Grid;
 use traco_sumo::experiment::plan::CellKind;
 use traco_sumo::experiment::training_log::TrainingLog;
+use traco_sumo::learn::run::RunConfig;
 
 fn plan_of(file: &str) -> traco_sumo::experiment::plan::Plan {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
@@ -174,4 +175,49 @@ fn the_best_checkpoint_rule_reproduces_docs_results() {
             log.best_window()
         );
     }
+}
+
+#[test]
+fn cell_configs_name_their_algorithm_and_the_folders_made_before_still_match() {
+    let plan = plan_of("configs/experiments/traco-vs-ippo-tollgate.toml");
+    // Each cell config trains its cell's algorithm on its own, without the cell's `--algo`
+    // (the base config, the tollgate's built-in one, names traco).
+    assert_eq!(plan.configs.len(), 3, "{:?}", plan.configs);
+    for (path, text) in &plan.configs {
+        let stem = path.file_stem().unwrap().to_str().unwrap();
+        let algorithm = stem.strip_prefix("tollgate-").unwrap();
+        let config = RunConfig::from_toml_str(text, stem).unwrap();
+        assert_eq!(config.learn.algorithm.as_str(), algorithm, "{text}");
+    }
+    // The committed folder of commit fa742c7 was made when the cell configs kept the base's
+    // `algorithm = "traco"`: its cells are the same trainings and still resume.
+    let identity_of = |cell: &str| -> String {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("docs/results/fa742c7/traco-vs-ippo-tollgate/state")
+            .join(format!("{cell}.json"));
+        let state: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        state["identity"].as_str().unwrap().to_string()
+    };
+    for c in plan.cells.iter().filter(|c| !c.is_baseline()) {
+        let was = identity_of(&c.id);
+        assert!(
+            c.is_same_training(&was),
+            "{}: was {was}, now {}",
+            c.id,
+            c.train_identity()
+        );
+        // Only the configs whose text changed carry the earlier fingerprint.
+        assert_eq!(
+            was == c.train_identity(),
+            c.variant == "traco",
+            "{}: was {was}, now {}",
+            c.id,
+            c.train_identity()
+        );
+    }
+    // Another seed's training is not this one.
+    let ippo_s0 = plan.cell("tollgate-ippo-s0").unwrap();
+    assert!(!ippo_s0.is_same_training(&identity_of("tollgate-ippo-s1")));
+    assert!(!ippo_s0.is_same_training(&identity_of("tollgate-traco-nocaf-s0")));
 }

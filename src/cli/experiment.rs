@@ -169,7 +169,7 @@ fn plan_grid(grid_path: &Path, out: Option<&Path>) -> anyhow::Result<Plan> {
     for c in &plan.cells {
         let state = CellState::load(&exp.state_path(&c.id))?;
         if let Some(was) = &state.identity {
-            if *was != c.train_identity() && c.run_dir.join("config.toml").is_file() {
+            if !c.is_same_training(was) && c.run_dir.join("config.toml").is_file() {
                 changed.push(format!(
                     "  {}:\n    was: {was}\n    now: {}",
                     c.id,

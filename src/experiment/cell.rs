@@ -289,7 +289,11 @@ impl<'a> CellRunner<'a> {
     /// Whether a state marked done still lacks a step the cell now asks for (a raised step
     /// budget, other eval settings, an eval file deleted).
     pub fn needs_work(cell: &Cell, state: &CellState) -> bool {
-        if state.identity.as_deref() != Some(cell.train_identity().as_str()) {
+        if !state
+            .identity
+            .as_deref()
+            .is_some_and(|was| cell.is_same_training(was))
+        {
             return true;
         }
         let file_gone = |step: &str| {
@@ -340,7 +344,7 @@ impl<'a> CellRunner<'a> {
         let run = &self.cell.run_dir;
         let has_run = run.join("config.toml").is_file();
         match &self.state.identity {
-            Some(was) if *was != identity && has_run => {
+            Some(was) if !self.cell.is_same_training(was) && has_run => {
                 return Err(ExperimentError::CellChanged {
                     cell: self.cell.id.clone(),
                     run: run.clone(),
@@ -358,7 +362,16 @@ impl<'a> CellRunner<'a> {
             }
             _ => {}
         }
-        if self.state.identity.as_deref() != Some(identity.as_str()) {
+        let same_training = self
+            .state
+            .identity
+            .as_deref()
+            .is_some_and(|was| self.cell.is_same_training(was));
+        if same_training {
+            // The identity this training had before cell configs named their algorithm:
+            // what was done counts, under the new spelling.
+            self.state.identity = Some(identity);
+        } else {
             // A new identity: nothing of an earlier one counts.
             self.state = CellState {
                 identity: Some(identity),

@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::plan::{Cell, CellKind, Plan};
+use super::plan::{fnv1a, Cell, CellKind, Plan};
 use super::ExperimentError;
 use crate::env::factory::{net_stem, scenario_kind_of, SYNTHETIC};
 use crate::learn::run::{builtin_config_text, RunConfig};
@@ -433,7 +433,7 @@ impl Grid {
                 for b in baselines {
                     let variant = baseline_slug(b);
                     let config =
-                        self.cell_config(origin, entry, None, exp_dir, scenario, &variant)?;
+                        self.cell_config(origin, entry, None, None, exp_dir, scenario, &variant)?;
                     let config = baseline_run_config(config.table, entry, seed, origin)?;
                     cells.push(Cell::new(
                         exp_dir,
@@ -457,7 +457,15 @@ impl Grid {
                     let label = variant
                         .and_then(|v| v.label.clone())
                         .unwrap_or_else(|| a.clone());
-                    let config = self.cell_config(origin, entry, variant, exp_dir, scenario, a)?;
+                    let config = self.cell_config(
+                        origin,
+                        entry,
+                        variant,
+                        Some(algorithm),
+                        exp_dir,
+                        scenario,
+                        a,
+                    )?;
                     let config_path = config.path.clone();
                     if let Some(path) = &config.path {
                         if !configs.iter().any(|(p, _)| p == path) {
@@ -474,6 +482,7 @@ impl Grid {
                             algorithm: algorithm.to_string(),
                             config: config_path.or_else(|| entry.config.clone()),
                             config_text: config.text,
+                            earlier_config_hash: config.earlier_text.map(|t| fnv1a(t.as_bytes())),
                         },
                         entry,
                         steps,
@@ -492,16 +501,19 @@ impl Grid {
     }
 
     /// The run config text of a cell: the scenario's base config with the grid's, the
-    /// scenario's and the variant's overrides merged in. `path` is set when there are
-    /// overrides (the cell then trains with `--config path`); `text` is the config the
-    /// cell runs with either way when it can be known (for baselines, and to detect a
-    /// changed grid). The merged config is checked here, so a bad override fails before
-    /// any cell runs.
+    /// scenario's and the variant's overrides merged in, and a training cell's `algorithm`
+    /// (so the file trains what the cell trains when used on its own, without the cell's
+    /// `--algo`). `path` is set when there are overrides (the cell then trains with
+    /// `--config path`); `text` is the config the cell runs with either way when it can be
+    /// known (for baselines, and to detect a changed grid). The merged config is checked
+    /// here, so a bad override fails before any cell runs.
+    #[allow(clippy::too_many_arguments)]
     fn cell_config(
         &self,
         origin: &str,
         entry: &ScenarioEntry,
         variant: Option<&VariantEntry>,
+        algorithm: Option<&str>,
         exp_dir: &Path,
         scenario: &str,
         variant_name: &str,
@@ -535,6 +547,20 @@ impl Grid {
         for layer in &layers {
             merge_toml(&mut table, layer);
         }
+        // The text grids wrote before the algorithm went in (the base config's line kept):
+        // run folders started then are the same training, and still resume.
+        let earlier_body = toml::to_string(&table).expect("a TOML table serialises");
+        if let Some(algorithm) = algorithm {
+            let learn = table
+                .entry("learn")
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let toml::Value::Table(learn) = learn {
+                learn.insert(
+                    "algorithm".into(),
+                    toml::Value::String(algorithm.to_string()),
+                );
+            }
+        }
         // Check the merged config as `train` will see it (net and algorithm from the flags).
         let mut check = table.clone();
         let env = check
@@ -547,16 +573,13 @@ impl Grid {
         let context = format!(
             "{origin}: scenario {scenario}, {variant_name} (config from {base_origin} + overrides)"
         );
-        let mut config = RunConfig::from_toml_str(&text, &context).map_err(|e| {
+        let config = RunConfig::from_toml_str(&text, &context).map_err(|e| {
             ExperimentError::GridInvalid {
                 origin: origin.to_string(),
                 key: "overrides".into(),
                 message: e.to_string(),
             }
         })?;
-        if let Some(v) = variant {
-            config.learn.algorithm = v.algorithm.parse().expect("checked above");
-        }
         config
             .resolve(&context)
             .map_err(|e| ExperimentError::GridInvalid {
@@ -568,6 +591,7 @@ impl Grid {
             return Ok(CellConfig {
                 path: None,
                 text: entry.config.as_ref().map(|_| base_text),
+                earlier_text: None,
                 table,
             });
         }
@@ -582,6 +606,7 @@ impl Grid {
         Ok(CellConfig {
             path: Some(exp_dir.join("configs").join(file)),
             text: Some(format!("{header}{body}")),
+            earlier_text: (earlier_body != body).then(|| format!("{header}{earlier_body}")),
             table,
         })
     }
@@ -590,6 +615,9 @@ impl Grid {
 struct CellConfig {
     path: Option<PathBuf>,
     text: Option<String>,
+    /// `text` as grids wrote it before cell configs named the cell's algorithm, when it
+    /// differs.
+    earlier_text: Option<String>,
     /// The merged config (base + overrides), before the flags.
     table: toml::Table,
 }

@@ -21,6 +21,11 @@ pub enum CellKind {
         config: Option<PathBuf>,
         /// That config's text (to notice a grid that changed under a started cell).
         config_text: Option<String>,
+        /// The fingerprint of that text as grids wrote it before cell configs named the
+        /// cell's algorithm (the base config's `learn.algorithm` kept, `--algo` deciding),
+        /// when it differs: a folder started then is the same training and resumes.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        earlier_config_hash: Option<u64>,
     },
     /// `eval --baseline NAME` in a run folder holding only `config.toml`.
     Baseline {
@@ -162,6 +167,32 @@ impl Cell {
     /// algorithm, seed, agents, envs and the config's text (the step budget may grow: the
     /// cell then resumes).
     pub fn train_identity(&self) -> String {
+        let config_hash = match &self.kind {
+            CellKind::Train { config_text, .. } => {
+                config_text.as_ref().map(|t| fnv1a(t.as_bytes()))
+            }
+            CellKind::Baseline { .. } => None,
+        };
+        self.identity_with(config_hash)
+    }
+
+    /// Whether a state file's identity is this cell's training: [`Cell::train_identity`], or
+    /// the identity the same training had before cell configs named their algorithm.
+    pub fn is_same_training(&self, identity: &str) -> bool {
+        if identity == self.train_identity() {
+            return true;
+        }
+        match &self.kind {
+            CellKind::Train {
+                earlier_config_hash: Some(h),
+                ..
+            } => identity == self.identity_with(Some(*h)),
+            _ => false,
+        }
+    }
+
+    /// The identity with `config_hash` as a training cell's config fingerprint.
+    fn identity_with(&self, config_hash: Option<u64>) -> String {
         let mut s = format!("--net {} --seed {}", self.net, self.seed);
         if let Some(a) = self.agents {
             s.push_str(&format!(" --agents {a}"));
@@ -170,13 +201,9 @@ impl Cell {
             s.push_str(&format!(" --envs {e}"));
         }
         match &self.kind {
-            CellKind::Train {
-                algorithm,
-                config_text,
-                ..
-            } => {
-                let config = match config_text {
-                    Some(t) => format!("config {:016x}", fnv1a(t.as_bytes())),
+            CellKind::Train { algorithm, .. } => {
+                let config = match config_hash {
+                    Some(h) => format!("config {h:016x}"),
                     None => "built-in config".to_string(),
                 };
                 format!("train --algo {algorithm} {s} [{config}]")
