@@ -207,7 +207,7 @@ fn cell_configs_name_their_algorithm_and_the_folders_made_before_still_match() {
             c.id,
             c.train_identity()
         );
-        // Only the configs whose text changed carry the earlier fingerprint.
+        // TraCo's cell config is the text of then (the base names traco); the others are not.
         assert_eq!(
             was == c.train_identity(),
             c.variant == "traco",

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant, SystemTime};
 
 use traco_sumo::experiment::cell::CellLock;
 use traco_sumo::experiment::grid::Grid;
+use traco_sumo::experiment::plan::CellKind;
 
 const BIN: &str = env!("CARGO_BIN_EXE_traco-sumo");
 
@@ -220,6 +221,49 @@ algorithms = ["ippo"]
         logs_before,
         "a rerun ran a command"
     );
+
+    // A folder started before cell configs named their algorithm: its state holds the
+    // identity of then (the config text with the base's `algorithm = "traco"`, the cell's
+    // `--algo ippo` deciding). The same training: still done, nothing runs again.
+    let ippo = plan.cell("intersection-ippo-s1").unwrap();
+    let mut then = ippo.clone();
+    if let CellKind::Train {
+        config_text: Some(text),
+        config_hash_with_base_algorithm,
+        ..
+    } = &mut then.kind
+    {
+        assert!(text.contains("algorithm = \"ippo\""), "{text}");
+        *text = text.replace("algorithm = \"ippo\"", "algorithm = \"traco\"");
+        *config_hash_with_base_algorithm = None;
+    } else {
+        panic!("{:?}", ippo.kind);
+    }
+    let identity_then = then.train_identity();
+    assert_ne!(identity_then, ippo.train_identity());
+    let state_path = exp.join("state/intersection-ippo-s1.json");
+    let mut state = json(&state_path);
+    state["identity"] = serde_json::Value::String(identity_then.clone());
+    std::fs::write(&state_path, state.to_string()).unwrap();
+    let (stdout, stderr) = ok(&["experiment", "run", g, "--out", e, "--jobs", "2"]);
+    assert!(stderr.contains("6 already done"), "{stderr}");
+    assert!(stdout.contains("6 of 6 cells done"), "{stdout}");
+    assert_eq!(
+        files_under(&exp.join("runs")),
+        before,
+        "the folder of then was redone"
+    );
+    // ... and a genuinely different training under that name is still refused.
+    state["identity"] = serde_json::Value::String(identity_then.replace("--seed 1", "--seed 7"));
+    std::fs::write(&state_path, state.to_string()).unwrap();
+    let out = run(&["experiment", "run", g, "--out", e]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("intersection-ippo-s1"),
+        "{err}"
+    );
+    state["identity"] = serde_json::Value::String(ippo.train_identity());
+    std::fs::write(&state_path, state.to_string()).unwrap();
 
     // Another spelling of the folder (or another working folder) finds the same cells.
     let other = format!("{e}/../exp");

@@ -35,7 +35,9 @@ use crate::learn::run::RunConfig;
 /// What a cell's entry point has finished (`EXP/state/<cell>.json`).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct CellState {
-    /// [`Cell::train_identity`] of the run in the folder, set before its first command.
+    /// [`Cell::train_identity`] of the run in the folder, set before its first command (a
+    /// folder started before cell configs named their algorithm keeps the identity of then
+    /// until its cell runs again: [`Cell::is_same_training`]).
     pub identity: Option<String>,
     /// The step budget `train` last finished (`None`: not finished yet).
     pub trained_steps: Option<u64>,
@@ -368,8 +370,8 @@ impl<'a> CellRunner<'a> {
             .as_deref()
             .is_some_and(|was| self.cell.is_same_training(was));
         if same_training {
-            // The identity this training had before cell configs named their algorithm:
-            // what was done counts, under the new spelling.
+            // The same training (perhaps under the identity it had before cell configs
+            // named their algorithm): what was done counts; the current identity is kept.
             self.state.identity = Some(identity);
         } else {
             // A new identity: nothing of an earlier one counts.

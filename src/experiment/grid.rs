@@ -482,7 +482,9 @@ impl Grid {
                             algorithm: algorithm.to_string(),
                             config: config_path.or_else(|| entry.config.clone()),
                             config_text: config.text,
-                            earlier_config_hash: config.earlier_text.map(|t| fnv1a(t.as_bytes())),
+                            config_hash_with_base_algorithm: config
+                                .text_with_base_algorithm
+                                .map(|t| fnv1a(t.as_bytes())),
                         },
                         entry,
                         steps,
@@ -545,12 +547,25 @@ impl Grid {
                 message: e.to_string().trim_end().to_string(),
             })?;
         for layer in &layers {
+            if matches!(layer.get("learn"), Some(toml::Value::Table(l)) if l.contains_key("algorithm"))
+            {
+                return Err(ExperimentError::GridInvalid {
+                    origin: origin.to_string(),
+                    key: "overrides.learn.algorithm".into(),
+                    message: "a cell's algorithm is its `algorithms` entry (or its variant's \
+                              `algorithm`), not an override"
+                        .into(),
+                });
+            }
             merge_toml(&mut table, layer);
         }
-        // The text grids wrote before the algorithm went in (the base config's line kept):
-        // run folders started then are the same training, and still resume.
-        let earlier_body = toml::to_string(&table).expect("a TOML table serialises");
-        if let Some(algorithm) = algorithm {
+        // The text grids wrote before the algorithm went into the cell config (the base
+        // config's line kept, `--algo` deciding): folders started then are the same
+        // training, and still resume.
+        let body_with_base_algorithm = toml::to_string(&table).expect("a TOML table serialises");
+        if let (Some(algorithm), false) = (algorithm, layers.is_empty()) {
+            // Only a written cell config gets it: without overrides the cell trains with
+            // the user's own config file (or none), which `--algo` overrides.
             let learn = table
                 .entry("learn")
                 .or_insert_with(|| toml::Value::Table(toml::Table::new()));
@@ -573,13 +588,16 @@ impl Grid {
         let context = format!(
             "{origin}: scenario {scenario}, {variant_name} (config from {base_origin} + overrides)"
         );
-        let config = RunConfig::from_toml_str(&text, &context).map_err(|e| {
+        let mut config = RunConfig::from_toml_str(&text, &context).map_err(|e| {
             ExperimentError::GridInvalid {
                 origin: origin.to_string(),
                 key: "overrides".into(),
                 message: e.to_string(),
             }
         })?;
+        if let Some(algorithm) = algorithm {
+            config.learn.algorithm = algorithm.parse().expect("checked above");
+        }
         config
             .resolve(&context)
             .map_err(|e| ExperimentError::GridInvalid {
@@ -591,7 +609,7 @@ impl Grid {
             return Ok(CellConfig {
                 path: None,
                 text: entry.config.as_ref().map(|_| base_text),
-                earlier_text: None,
+                text_with_base_algorithm: None,
                 table,
             });
         }
@@ -606,7 +624,8 @@ impl Grid {
         Ok(CellConfig {
             path: Some(exp_dir.join("configs").join(file)),
             text: Some(format!("{header}{body}")),
-            earlier_text: (earlier_body != body).then(|| format!("{header}{earlier_body}")),
+            text_with_base_algorithm: (body_with_base_algorithm != body)
+                .then(|| format!("{header}{body_with_base_algorithm}")),
             table,
         })
     }
@@ -617,7 +636,7 @@ struct CellConfig {
     text: Option<String>,
     /// `text` as grids wrote it before cell configs named the cell's algorithm, when it
     /// differs.
-    earlier_text: Option<String>,
+    text_with_base_algorithm: Option<String>,
     /// The merged config (base + overrides), before the flags.
     table: toml::Table,
 }
@@ -730,6 +749,10 @@ overrides = { learn = { traco = { order_interval = 2 } } }
             ("[overrides.learn]\nalgorithmm = 1", "algorithmm"),
             ("[eval]\nepisodes = 0", "eval.episodes"),
             ("[generalisation]\nagents = []", "generalisation.agents"),
+            (
+                "[overrides.learn]\nalgorithm = \"traco\"",
+                "overrides.learn.algorithm",
+            ),
         ];
         for (extra, needle) in cases {
             let mut text = String::from("name = \"t\"\nsteps = 10\nseeds = [0]\n");
@@ -750,6 +773,56 @@ overrides = { learn = { traco = { order_interval = 2 } } }
                 "{extra}: {err}"
             );
         }
+    }
+
+    #[test]
+    fn cell_configs_name_their_algorithm_only_when_written() {
+        let config_of = |plan: &Plan, cell: &str| match &plan.cell(cell).unwrap().kind {
+            CellKind::Train {
+                config,
+                config_text,
+                config_hash_with_base_algorithm,
+                ..
+            } => (
+                config.clone(),
+                config_text.clone(),
+                *config_hash_with_base_algorithm,
+            ),
+            CellKind::Baseline { .. } => panic!("{cell} is a baseline"),
+        };
+        // The synthetic scenario's base config is empty (no `[learn]` table): each written
+        // cell config gets one naming its algorithm, a variant's too.
+        let plan = Grid::from_toml_str(GRID, "t.toml")
+            .unwrap()
+            .plan("t.toml", Path::new("exp"))
+            .unwrap();
+        for (cell, algorithm) in [
+            ("synthetic-ippo-s0", "ippo"),
+            ("synthetic-traco-k2-s1", "traco"),
+        ] {
+            let (path, text, earlier) = config_of(&plan, cell);
+            let text = text.unwrap();
+            let config = RunConfig::from_toml_str(&text, cell).unwrap();
+            assert_eq!(config.learn.algorithm.as_str(), algorithm, "{text}");
+            assert!(path.is_some());
+            // The text of then had no `[learn]` table of its own (only its sub-tables):
+            // another text, whose fingerprint is kept.
+            let then = text.replace(&format!("[learn]\nalgorithm = \"{algorithm}\"\n\n"), "");
+            assert_ne!(then, text);
+            assert_eq!(earlier, Some(fnv1a(then.as_bytes())), "{text}");
+        }
+        // No overrides: no cell config, nothing to name, nothing of then to match.
+        let bare = "name = \"b\"\nsteps = 10\nseeds = [0]\nalgorithms = [\"copo\"]\n\
+                    [[scenario]]\nnet = \"synthetic\"\n";
+        let plan = Grid::from_toml_str(bare, "b.toml")
+            .unwrap()
+            .plan("b.toml", Path::new("exp"))
+            .unwrap();
+        assert!(plan.configs.is_empty());
+        assert_eq!(config_of(&plan, "synthetic-copo-s0"), (None, None, None));
+        let cell = plan.cell("synthetic-copo-s0").unwrap();
+        assert!(cell.is_same_training(&cell.train_identity()));
+        assert!(!cell.is_same_training(&cell.train_identity().replace("copo", "ippo")));
     }
 
     #[test]

@@ -25,7 +25,7 @@ pub enum CellKind {
         /// cell's algorithm (the base config's `learn.algorithm` kept, `--algo` deciding),
         /// when it differs: a folder started then is the same training and resumes.
         #[serde(default, skip_serializing_if = "Option::is_none")]
-        earlier_config_hash: Option<u64>,
+        config_hash_with_base_algorithm: Option<u64>,
     },
     /// `eval --baseline NAME` in a run folder holding only `config.toml`.
     Baseline {
@@ -184,7 +184,7 @@ impl Cell {
         }
         match &self.kind {
             CellKind::Train {
-                earlier_config_hash: Some(h),
+                config_hash_with_base_algorithm: Some(h),
                 ..
             } => identity == self.identity_with(Some(*h)),
             _ => false,
