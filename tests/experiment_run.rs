@@ -208,19 +208,22 @@ algorithms = ["ippo"]
     // A rerun finds every cell done: no command runs, no file changes.
     let before = files_under(&exp.join("runs"));
     let logs_before = files_under(&exp.join("logs"));
-    let (stdout, stderr) = ok(&["experiment", "run", g, "--out", e, "--jobs", "2"]);
-    assert!(stderr.contains("6 already done"), "{stderr}");
-    assert!(stdout.contains("6 of 6 cells done"), "{stdout}");
-    assert_eq!(
-        files_under(&exp.join("runs")),
-        before,
-        "a rerun changed a run folder"
-    );
-    assert_eq!(
-        files_under(&exp.join("logs")),
-        logs_before,
-        "a rerun ran a command"
-    );
+    let rerun_changes_nothing = |why: &str| {
+        let (stdout, stderr) = ok(&["experiment", "run", g, "--out", e, "--jobs", "2"]);
+        assert!(stderr.contains("6 already done"), "{why}: {stderr}");
+        assert!(stdout.contains("6 of 6 cells done"), "{why}: {stdout}");
+        assert_eq!(
+            files_under(&exp.join("runs")),
+            before,
+            "{why}: a run folder changed"
+        );
+        assert_eq!(
+            files_under(&exp.join("logs")),
+            logs_before,
+            "{why}: a command ran"
+        );
+    };
+    rerun_changes_nothing("a rerun");
 
     // A folder started before cell configs named their algorithm: its state holds the
     // identity of then (the config text with the base's `algorithm = "traco"`, the cell's
@@ -245,14 +248,7 @@ algorithms = ["ippo"]
     let mut state = json(&state_path);
     state["identity"] = serde_json::Value::String(identity_then.clone());
     std::fs::write(&state_path, state.to_string()).unwrap();
-    let (stdout, stderr) = ok(&["experiment", "run", g, "--out", e, "--jobs", "2"]);
-    assert!(stderr.contains("6 already done"), "{stderr}");
-    assert!(stdout.contains("6 of 6 cells done"), "{stdout}");
-    assert_eq!(
-        files_under(&exp.join("runs")),
-        before,
-        "the folder of then was redone"
-    );
+    rerun_changes_nothing("the identity of then");
     // ... and a genuinely different training under that name is still refused.
     state["identity"] = serde_json::Value::String(identity_then.replace("--seed 1", "--seed 7"));
     std::fs::write(&state_path, state.to_string()).unwrap();
