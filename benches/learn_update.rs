@@ -1,4 +1,7 @@
-//! Learner cost without an environment: `cargo bench --bench learn_update [-- ALGO HIDDEN REPS THREADS]`.
+//! Learner cost without an environment: `cargo bench --bench learn_update [-- ALGO HIDDEN REPS THREADS [TEAM]]`.
+//!
+//! HIDDEN is `network.hidden` ([HIDDEN, HIDDEN]); TEAM, if given, sets TraCo's coordinator
+//! and team-critic widths to [TEAM, TEAM] (`traco.coordinator_hidden`, `traco.team_hidden`).
 //!
 //! Builds Tollgate-shaped data (156 observation values, 40 agents, 0-8 neighbours each, a
 //! batch of 1024 agent-steps in 40 trajectories), then times the learner's `act` (the
@@ -74,12 +77,15 @@ fn main() {
         .get(3)
         .map(|s| s.parse().expect("threads"))
         .unwrap_or(1);
+    let team: Option<i64> = args.get(4).map(|s| s.parse().expect("team width"));
     let mut config = LearnConfig {
         algorithm: algo,
         ..Default::default()
     };
     config.network.hidden = vec![hidden, hidden];
     config.torch_threads = threads;
+    config.traco.coordinator_hidden = team.map(|w| vec![w, w]);
+    config.traco.team_hidden = team.map(|w| vec![w, w]);
     let mut learner = build_learner(&config, OBS).expect("learner");
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let ids: Vec<AgentId> = (0..AGENTS).map(|i| AgentId(format!("a{i}"))).collect();
@@ -118,8 +124,9 @@ fn main() {
         update_ms.push(t.elapsed().as_secs_f64() * 1e3);
     }
     update_ms.remove(0); // warm-up
+    let team = team.map_or(String::new(), |w| format!(", coordinator and team [{w}, {w}]"));
     println!(
-        "learn_update {algo} hidden [{hidden}, {hidden}], {threads} torch thread(s): act {:.2} ms / env step ({AGENTS} agents), \
+        "learn_update {algo} hidden [{hidden}, {hidden}]{team}, {threads} torch thread(s): act {:.2} ms / env step ({AGENTS} agents), \
          update {:.0} ms / {} agent-steps (median of {reps}; OpenBLAS kernel {})",
         median(act_ms),
         median(update_ms),

@@ -326,6 +326,15 @@ pub struct TracoConfig {
     /// Hidden widths of Q_tot's head on the team critic's shared trunk (V_tot and Q_tot
     /// share the trunk over the domain; the head takes [trunk features, a_i, mean a_-i]).
     pub q_head_hidden: Vec<i64>,
+    /// Hidden widths of the coordinator's order MLP; unset means `network.hidden`. The
+    /// coordinator and the team critic can be narrower than the actor: their weights, not
+    /// the actor's, are what makes TraCo's update cost more than IPPO's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coordinator_hidden: Option<Vec<i64>>,
+    /// Hidden widths of the team critic's trunk (V_tot and Q_tot's shared features; its
+    /// last width is the features' width); unset means `network.hidden`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub team_hidden: Option<Vec<i64>>,
 }
 
 impl Default for TracoConfig {
@@ -339,6 +348,8 @@ impl Default for TracoConfig {
             order_ascent_coef: 0.1,
             null_order_prob: 0.1,
             q_head_hidden: vec![64],
+            coordinator_hidden: None,
+            team_hidden: None,
         }
     }
 }
@@ -352,6 +363,24 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), LearnError> {
 }
 
 impl LearnConfig {
+    /// The hidden widths of TraCo's order MLP (`traco.coordinator_hidden`, else
+    /// `network.hidden`).
+    pub fn coordinator_hidden(&self) -> &[i64] {
+        self.traco
+            .coordinator_hidden
+            .as_deref()
+            .unwrap_or(&self.network.hidden)
+    }
+
+    /// The hidden widths of TraCo's team-critic trunk (`traco.team_hidden`, else
+    /// `network.hidden`).
+    pub fn team_hidden(&self) -> &[i64] {
+        self.traco
+            .team_hidden
+            .as_deref()
+            .unwrap_or(&self.network.hidden)
+    }
+
     /// Parses a TOML text (then call [`LearnConfig::resolve`]).
     pub fn from_toml_str(text: &str) -> Result<Self, LearnError> {
         Ok(toml::from_str(text)?)
@@ -482,6 +511,16 @@ impl LearnConfig {
                 t.q_head_hidden
             )
         })?;
+        for (key, widths) in [
+            ("traco.coordinator_hidden", &t.coordinator_hidden),
+            ("traco.team_hidden", &t.team_hidden),
+        ] {
+            if let Some(w) = widths {
+                check(!w.is_empty() && w.iter().all(|&h| h > 0), || {
+                    format!("{key} must be non-empty positive widths, got {w:?}")
+                })?;
+            }
+        }
         if self.algorithm == AlgorithmName::TracoNocaf {
             self.traco.alpha = 0.0;
         }
@@ -533,6 +572,18 @@ mod tests {
                 .unwrap();
         let err = bad.resolve().unwrap_err().to_string();
         assert!(err.contains("ppo.minibatch"), "{err}");
+        // Unset TraCo widths write nothing (the text of configs made before they existed
+        // is unchanged); set, they round-trip.
+        let text = c.to_toml_string();
+        assert!(!text.contains("coordinator_hidden") && !text.contains("team_hidden"));
+        let mut narrow = c.clone();
+        narrow.traco.coordinator_hidden = Some(vec![32]);
+        narrow.traco.team_hidden = Some(vec![48, 32]);
+        let back = LearnConfig::from_toml_str(&narrow.to_toml_string()).unwrap();
+        assert_eq!(back, narrow);
+        assert_eq!(back.coordinator_hidden(), &[32]);
+        assert_eq!(back.team_hidden(), &[48, 32]);
+        assert_eq!(c.team_hidden(), c.network.hidden.as_slice());
         let bad = LearnConfig::from_toml_str("[traco]\nheads = 3\n").unwrap();
         assert!(bad.resolve().is_err());
         assert_eq!(

@@ -161,7 +161,7 @@ impl Coordinator {
         let order = Mlp::new(
             &(p / "order"),
             obs_size + t.attention_dim,
-            &config.network.hidden,
+            config.coordinator_hidden(),
             t.order_dim as i64,
             1.0,
         );
@@ -288,10 +288,10 @@ pub struct TeamCritic {
 impl TeamCritic {
     /// Variables under `v_tot` (trunk and V head) and `q_tot` (Q head).
     pub fn new(root: &nn::Path, obs_size: i64, config: &LearnConfig) -> Self {
-        let hidden = &config.network.hidden;
-        let (last, inner) = hidden
+        let (last, inner) = config
+            .team_hidden()
             .split_last()
-            .expect("resolved config: hidden non-empty");
+            .expect("resolved config: team widths non-empty");
         let t = token_size(obs_size as usize) as i64;
         let v = root / "v_tot";
         Self {
@@ -972,6 +972,68 @@ mod tests {
             (direct.count.double_value(&[1, 0]) * 16.0 - 1.0).abs() < 1e-6,
             "one neighbour kept"
         );
+    }
+
+    /// `traco.coordinator_hidden` and `traco.team_hidden` size the order MLP and the team
+    /// trunk (and so the Q head's input), and leave the actor and the critic at
+    /// `network.hidden`; unset, all four use `network.hidden`.
+    #[test]
+    fn the_coordinator_and_the_team_critic_take_their_own_widths() {
+        let shapes = |coordinator: Option<Vec<i64>>, team: Option<Vec<i64>>| {
+            let mut c = LearnConfig {
+                algorithm: AlgorithmName::Traco,
+                ..Default::default()
+            };
+            c.network.hidden = vec![24, 20];
+            c.traco.coordinator_hidden = coordinator;
+            c.traco.team_hidden = team;
+            let t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
+            let vars = t.model.vs.variables();
+            let shape = |name: &str| match vars.get(name) {
+                Some(v) => v.size(),
+                None => panic!("no {name} in {:?}", vars.keys().collect::<Vec<_>>()),
+            };
+            [
+                "coordinator.order.layer0.weight",
+                "coordinator.order.out.weight",
+                "v_tot.trunk.layer0.weight",
+                "v_tot.out.weight",
+                "q_tot.layer0.weight",
+                "actor.mean.layer0.weight",
+                "critic.layer1.weight",
+            ]
+            .map(shape)
+        };
+        let d = 3 + 64; // observation + attention context
+        let token = token_size(3) as i64;
+        assert_eq!(
+            shapes(None, None),
+            [
+                vec![24, d],
+                vec![8, 20],
+                vec![24, 3 + token + 1],
+                vec![1, 20],
+                vec![64, 20 + 4],
+                vec![24, 3 + 8],
+                vec![20, 24],
+            ]
+        );
+        assert_eq!(
+            shapes(Some(vec![6]), Some(vec![5, 4])),
+            [
+                vec![6, d],
+                vec![8, 6],
+                vec![5, 3 + token + 1],
+                vec![1, 4],
+                vec![64, 4 + 4],
+                vec![24, 3 + 8],
+                vec![20, 24],
+            ]
+        );
+        let mut bad = LearnConfig::default();
+        bad.traco.team_hidden = Some(vec![]);
+        let err = bad.resolve().unwrap_err().to_string();
+        assert!(err.contains("traco.team_hidden"), "{err}");
     }
 
     #[test]
