@@ -335,6 +335,16 @@ pub struct TracoConfig {
     /// last width is the features' width); unset means `network.hidden`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub team_hidden: Option<Vec<i64>>,
+    /// Q_tot as V_tot plus an action head (a dueling form): Q_tot = stop_grad(V_tot(s_i)) +
+    /// MLP_q([h, a_i, mean a_-i]), so the head fits r_tot + gamma V_tot(s') - V_tot(s_i), the
+    /// part the actions can change, instead of the whole domain value; A^D and dQ/dz are
+    /// the head's alone (V_tot cancels). Off (the default): Q_tot is the head alone.
+    #[serde(skip_serializing_if = "is_false")]
+    pub q_dueling: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !b
 }
 
 impl Default for TracoConfig {
@@ -350,6 +360,7 @@ impl Default for TracoConfig {
             q_head_hidden: vec![64],
             coordinator_hidden: None,
             team_hidden: None,
+            q_dueling: false,
         }
     }
 }
@@ -576,9 +587,11 @@ mod tests {
         // is unchanged); set, they round-trip.
         let text = c.to_toml_string();
         assert!(!text.contains("coordinator_hidden") && !text.contains("team_hidden"));
+        assert!(!text.contains("q_dueling"));
         let mut narrow = c.clone();
         narrow.traco.coordinator_hidden = Some(vec![32]);
         narrow.traco.team_hidden = Some(vec![48, 32]);
+        narrow.traco.q_dueling = true;
         let back = LearnConfig::from_toml_str(&narrow.to_toml_string()).unwrap();
         assert_eq!(back, narrow);
         assert_eq!(back.coordinator_hidden(), &[32]);

@@ -283,6 +283,8 @@ pub struct TeamCritic {
     trunk: Mlp,
     v_head: nn::Linear,
     q_head: Mlp,
+    /// Q_tot = stop_grad(V_tot) + the head (`traco.q_dueling`).
+    dueling: bool,
 }
 
 impl TeamCritic {
@@ -304,6 +306,7 @@ impl TeamCritic {
                 1,
                 1.0,
             ),
+            dueling: config.traco.q_dueling,
         }
     }
 
@@ -327,9 +330,12 @@ impl TeamCritic {
     }
 
     /// Q_tot(s_i, a_i, a_-i) `[N]` from the features, the agent's own action and the
-    /// neighbours' mean action.
+    /// neighbours' mean action. In the dueling form V_tot is added without gradient, so
+    /// Q_tot's loss trains the head (and the trunk through it) on the target's part that
+    /// V_tot does not already predict.
     pub fn q_tot(&self, features: &Tensor, own_action: &Tensor, domain: &DomainPool) -> Tensor {
-        self.q_head
+        let head = self
+            .q_head
             .forward(&Tensor::cat(
                 &[
                     features.shallow_clone(),
@@ -338,7 +344,12 @@ impl TeamCritic {
                 ],
                 1,
             ))
-            .squeeze_dim(-1)
+            .squeeze_dim(-1);
+        if self.dueling {
+            self.v_tot(features).detach() + head
+        } else {
+            head
+        }
     }
 }
 
@@ -1034,6 +1045,71 @@ mod tests {
         bad.traco.team_hidden = Some(vec![]);
         let err = bad.resolve().unwrap_err().to_string();
         assert!(err.contains("traco.team_hidden"), "{err}");
+    }
+
+    /// The dueling Q_tot is V_tot (without gradient) plus the same head: Q_tot's loss does
+    /// not move V_tot's output layer, and A^D = Q_tot(taken) - Q_tot(null) is the head's
+    /// difference, so V_tot cancels from it.
+    #[test]
+    fn the_dueling_q_tot_is_v_tot_plus_the_head_and_its_loss_leaves_v_tot_alone() {
+        let mut c = LearnConfig {
+            algorithm: AlgorithmName::Traco,
+            ..Default::default()
+        };
+        c.network.hidden = vec![16];
+        c.traco.q_dueling = true;
+        tch::manual_seed(5);
+        let mut t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
+        let states = [state(vec![0.2, 0.4, 0.6], 2), state(vec![0.9, 0.1, 0.3], 0)];
+        let refs: Vec<&AgentState> = states.iter().collect();
+        let obs = t.obs(&refs);
+        let domain = t.domain_pool(&refs, None);
+        let taken = Tensor::of_slice(&[0.5f32, -0.2, -0.7, 0.9]).reshape(&[2, 2]);
+        let null = Tensor::zeros(&[2, 2], (Kind::Float, Device::Cpu));
+        let team = &mut t.nets.team;
+        let h = team.features(&obs, &domain);
+        let v = to_vec(&team.v_tot(&h));
+        let dueling = to_vec(&team.q_tot(&h, &taken, &domain));
+        let ad_dueling = to_vec(&counterfactual_advantage(
+            |a: &Tensor| team.q_tot(&h, a, &domain),
+            &team.q_tot(&h, &taken, &domain),
+            &null,
+        ));
+        team.dueling = false;
+        let plain = to_vec(&team.q_tot(&h, &taken, &domain));
+        let ad_plain = to_vec(&counterfactual_advantage(
+            |a: &Tensor| team.q_tot(&h, a, &domain),
+            &team.q_tot(&h, &taken, &domain),
+            &null,
+        ));
+        for i in 0..2 {
+            assert!(
+                (dueling[i] - plain[i] - v[i]).abs() < 1e-5,
+                "{dueling:?} {plain:?} {v:?}"
+            );
+            assert!(
+                (ad_dueling[i] - ad_plain[i]).abs() < 1e-5,
+                "{ad_dueling:?} {ad_plain:?}"
+            );
+        }
+        team.dueling = true;
+        let q = team.q_tot(&team.features(&obs, &domain), &taken, &domain);
+        (q - 1.0).square().sum(Kind::Float).backward();
+        let vars = t.model.vs.variables();
+        let grad_norm = |name: &str| {
+            let g = vars[name].grad();
+            if g.defined() {
+                g.abs().sum(Kind::Float).double_value(&[])
+            } else {
+                0.0
+            }
+        };
+        assert_eq!(grad_norm("v_tot.out.weight"), 0.0);
+        assert!(grad_norm("q_tot.out.weight") > 0.0);
+        assert!(
+            grad_norm("v_tot.trunk.out.weight") > 0.0,
+            "the trunk learns through the head"
+        );
     }
 
     #[test]
