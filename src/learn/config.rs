@@ -341,6 +341,12 @@ pub struct TracoConfig {
     /// the head's alone (V_tot cancels). Off (the default): Q_tot is the head alone.
     #[serde(skip_serializing_if = "is_false")]
     pub q_dueling: bool,
+    /// V_tot and Q_tot learn their targets standardised by running statistics (MAPPO's
+    /// value normalisation, `learn::value_norm`); their outputs are mapped back to reward
+    /// units for the returns, A^D and the logs. The domain return sums up to 16 agents'
+    /// rewards, a scale Adam's step needs thousands of updates to reach. Off: raw targets.
+    #[serde(skip_serializing_if = "is_false")]
+    pub team_value_norm: bool,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -361,6 +367,7 @@ impl Default for TracoConfig {
             coordinator_hidden: None,
             team_hidden: None,
             q_dueling: false,
+            team_value_norm: false,
         }
     }
 }
@@ -587,11 +594,12 @@ mod tests {
         // is unchanged); set, they round-trip.
         let text = c.to_toml_string();
         assert!(!text.contains("coordinator_hidden") && !text.contains("team_hidden"));
-        assert!(!text.contains("q_dueling"));
+        assert!(!text.contains("q_dueling") && !text.contains("team_value_norm"));
         let mut narrow = c.clone();
         narrow.traco.coordinator_hidden = Some(vec![32]);
         narrow.traco.team_hidden = Some(vec![48, 32]);
         narrow.traco.q_dueling = true;
+        narrow.traco.team_value_norm = true;
         let back = LearnConfig::from_toml_str(&narrow.to_toml_string()).unwrap();
         assert_eq!(back, narrow);
         assert_eq!(back.coordinator_hidden(), &[32]);

@@ -45,6 +45,7 @@ pub mod ppo;
 pub mod run;
 pub mod traco;
 pub mod trainer;
+pub mod value_norm;
 
 use rand_chacha::ChaCha8Rng;
 

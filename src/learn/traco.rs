@@ -73,6 +73,7 @@ use super::policy::{decide, GaussianPolicy};
 use super::ppo::{
     correlation, explained_variance, policy_terms, run_epochs, std_dev, value_loss, MinibatchLoss,
 };
+use super::value_norm::ValueNorm;
 use super::{
     ActMode, ActorContext, AgentState, AlgorithmName, Decision, LearnError, Learner, Model,
     TeamStats, UpdateStats,
@@ -285,7 +286,16 @@ pub struct TeamCritic {
     q_head: Mlp,
     /// Q_tot = stop_grad(V_tot) + the head (`traco.q_dueling`).
     dueling: bool,
+    /// Running statistics of V_tot's returns (`traco.team_value_norm`): V_tot and Q_tot
+    /// then output standardised values ([`TeamCritic::to_reward_units`]).
+    norm: Option<ValueNorm>,
 }
+
+/// The variable path of the team critic's target statistics (no weights: not optimised).
+const TEAM_NORM_PATH: &str = "team_norm";
+
+/// MAPPO's ValueNorm weight per update: close to the average of all batches so far.
+const TEAM_NORM_BETA: f64 = 0.99999;
 
 impl TeamCritic {
     /// Variables under `v_tot` (trunk and V head) and `q_tot` (Q head).
@@ -307,6 +317,10 @@ impl TeamCritic {
                 1.0,
             ),
             dueling: config.traco.q_dueling,
+            norm: config
+                .traco
+                .team_value_norm
+                .then(|| ValueNorm::new(&(root / TEAM_NORM_PATH), TEAM_NORM_BETA)),
         }
     }
 
@@ -324,7 +338,30 @@ impl TeamCritic {
             .tanh()
     }
 
-    /// V_tot(s_i) `[N]` from the features.
+    /// A V_tot or Q_tot output in reward units (standardised outputs mapped back; the
+    /// identity without `traco.team_value_norm`).
+    pub fn to_reward_units(&self, output: &Tensor) -> Tensor {
+        match &self.norm {
+            Some(norm) => norm.denormalise(output),
+            None => output.shallow_clone(),
+        }
+    }
+
+    /// The scale of one output unit in reward units (the targets' std, or 1).
+    pub fn output_scale(&self) -> f64 {
+        self.norm.as_ref().map_or(1.0, |n| n.mean_std().1)
+    }
+
+    /// Targets in reward units as the outputs learn them.
+    fn to_output_units(&self, targets: &[f32]) -> Vec<f32> {
+        match &self.norm {
+            Some(norm) => norm.normalise(targets),
+            None => targets.to_vec(),
+        }
+    }
+
+    /// V_tot(s_i) `[N]` from the features (in output units: standardised with
+    /// `traco.team_value_norm`).
     pub fn v_tot(&self, features: &Tensor) -> Tensor {
         self.v_head.forward(features).squeeze_dim(-1)
     }
@@ -363,9 +400,10 @@ pub struct TracoNets {
 }
 
 impl TracoNets {
-    /// V_tot(s_i).
+    /// V_tot(s_i) in reward units.
     pub fn v_tot_of(&self, obs: &Tensor, domain: &DomainPool) -> Tensor {
-        self.team.v_tot(&self.team.features(obs, domain))
+        self.team
+            .to_reward_units(&self.team.v_tot(&self.team.features(obs, domain)))
     }
 }
 
@@ -396,7 +434,7 @@ impl Traco {
         let critic = Mlp::new(&(&root / "critic"), d, hidden, 1, 1.0);
         let team = TeamCritic::new(&root, d, config);
         Ok(Self {
-            model: Model::new(vs, &config.ppo, &[]),
+            model: Model::new(vs, &config.ppo, &[TEAM_NORM_PATH]),
             config: config.clone(),
             algorithm: config.algorithm,
             obs_size,
@@ -625,8 +663,9 @@ impl Learner for Traco {
             .iter()
             .map(|t| t.end.final_state())
             .collect();
-        let features = tch::no_grad(|| self.nets.team.features(&obs, &domain));
-        let v_tot = self.batch_values(|| self.nets.team.v_tot(&features), n);
+        let team = &self.nets.team;
+        let features = tch::no_grad(|| team.features(&obs, &domain));
+        let v_tot = self.batch_values(|| team.to_reward_units(&team.v_tot(&features)), n);
         let final_domain = self.domain_pool(&finals, None);
         let next_v_tot = self.batch_values(
             || self.nets.v_tot_of(&self.obs(&finals), &final_domain),
@@ -634,13 +673,19 @@ impl Learner for Traco {
         );
         let (ret_tot, q_target) =
             team_targets(&batch.spans, &r_tot, &v_tot, &next_v_tot, gamma, lambda);
+        // With value normalisation the statistics take this batch's returns first, then
+        // the targets and the old predictions are put in the new output units (MAPPO).
+        if let Some(norm) = self.nets.team.norm.as_mut() {
+            norm.update(&ret_tot);
+        }
+        let team = &self.nets.team;
 
         // A^D (eq. 5): Q_tot of the taken action against Q_tot of a(z^-), the policy mean
         // under the null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's
         // units), then standardised per minibatch by the PPO core.
         let (adv_d, q_taken) = if caf && n > 0 {
             let (adv_d, q_taken) = tch::no_grad(|| {
-                let q = |a: &Tensor| self.nets.team.q_tot(&features, a, &domain);
+                let q = |a: &Tensor| team.to_reward_units(&team.q_tot(&features, a, &domain));
                 let q_taken = q(&taken);
                 let null_action = self
                     .nets
@@ -668,8 +713,13 @@ impl Learner for Traco {
             if caf { alpha as f32 } else { 0.0 },
         );
         let (adv_t, ret_t, old_v) = (vector(&adv), vector(&ret), vector(&values));
-        let (ret_tot_t, old_v_tot, q_target_t) =
-            (vector(&ret_tot), vector(&v_tot), vector(&q_target));
+        let (ret_tot_t, old_v_tot, q_target_t) = (
+            vector(&team.to_output_units(&ret_tot)),
+            vector(&team.to_output_units(&v_tot)),
+            vector(&team.to_output_units(&q_target)),
+        );
+        // CoPO's value clip is in reward units; the team's outputs may be standardised.
+        let team_value_clip = cfg.value_clip / team.output_scale();
 
         // Update: eq. (1) through the recomputed orders, the critics, eq. (11) and eq. (12).
         let nets = &self.nets;
@@ -688,7 +738,7 @@ impl Learner for Traco {
             let h = nets.team.features(&o, &mb_domain);
             let vt = nets.team.v_tot(&h);
             let critics = value_loss(&v, &sel(&old_v), &sel(&ret_t), cfg.value_clip)
-                + value_loss(&vt, &sel(&old_v_tot), &sel(&ret_tot_t), cfg.value_clip);
+                + value_loss(&vt, &sel(&old_v_tot), &sel(&ret_tot_t), team_value_clip);
             let (aux, aux_log) = if caf {
                 // Eq. (11): MSE of Q_tot towards r_tot + gamma V_tot(s_{t+1}).
                 let q = nets.team.q_tot(&h, &sel(&taken), &mb_domain);
@@ -904,6 +954,89 @@ mod tests {
             0.95,
         );
         assert!((q[0] as f64 - (11.5 + 0.99 * v_final)).abs() < 1e-5);
+    }
+
+    /// With `traco.team_value_norm` V_tot learns domain returns of 80-2,640 in 30 updates
+    /// (mean error about 11), where the raw network is still near its initial scale (about
+    /// 1,440); the statistics
+    /// are a variable of the model (checkpoints carry them) that no optimiser moves.
+    #[test]
+    fn value_normalisation_lets_v_tot_reach_the_scale_of_domain_returns() {
+        use crate::learn::buffer::{StepRecord, Trajectory, TrajectoryEnd};
+        let v_tot_error = |norm: bool| {
+            let mut c = LearnConfig {
+                algorithm: AlgorithmName::Traco,
+                ..Default::default()
+            };
+            c.network.hidden = vec![16];
+            c.traco.team_value_norm = norm;
+            // lambda = 1: the target is the discounted domain reward plus the discounted
+            // V_tot of the final state, whatever V_tot says on the way.
+            c.ppo.gae_lambda = 1.0;
+            c.ppo.learning_rate = 1e-2;
+            tch::manual_seed(3);
+            let mut t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
+            let steps: Vec<StepRecord> = (0..40)
+                .map(|k| StepRecord {
+                    state: state(vec![0.02 * k as f32, 0.5, 0.3], 3),
+                    context: ActorContext::default(),
+                    raw_action: [0.0, 0.0],
+                    log_prob: 0.0,
+                    dist: Default::default(),
+                    reward: 20.0,
+                    neighbour_actions: vec![[0.0; 2]; 3],
+                    neighbour_rewards: vec![20.0; 3],
+                    global_reward: 0.0,
+                })
+                .collect();
+            let last = state(vec![0.8, 0.5, 0.3], 3);
+            let finals = [&last];
+            let rollout = Rollout {
+                trajectories: vec![Trajectory {
+                    agent: AgentId("a".into()),
+                    episode: 0,
+                    steps,
+                    end: TrajectoryEnd::Terminated(last.clone()),
+                }],
+                env_steps: 40,
+            };
+            let mut rng = ChaCha8Rng::seed_from_u64(0);
+            for _ in 0..30 {
+                t.update(&rollout, &mut rng).unwrap();
+            }
+            let states: Vec<&AgentState> = rollout.steps().map(|s| &s.state).collect();
+            let domain = t.domain_pool(&states, None);
+            let v = to_vec(&tch::no_grad(|| t.nets.v_tot_of(&t.obs(&states), &domain)));
+            let final_domain = t.domain_pool(&finals, None);
+            let v_final =
+                tch::no_grad(|| t.nets.v_tot_of(&t.obs(&finals), &final_domain)).double_value(&[0]);
+            // The target at step k: 80 (1 - 0.99^(40 - k)) / 0.01 + 0.99^(40 - k) V_tot(final),
+            // 80 ... 2,640 plus the bootstrap.
+            let error: f64 = v
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| {
+                    let left = 0.99f64.powi(40 - k as i32);
+                    (80.0 * (1.0 - left) / 0.01 + left * v_final - v as f64).abs()
+                })
+                .sum::<f64>()
+                / v.len() as f64;
+            let stats = t
+                .model
+                .vs
+                .variables()
+                .get("team_norm.stats")
+                .map(|s| s.requires_grad());
+            (error, stats)
+        };
+        let (raw, raw_stats) = v_tot_error(false);
+        let (normalised, stats) = v_tot_error(true);
+        assert_eq!(raw_stats, None);
+        assert_eq!(stats, Some(false), "a variable of the model, not a weight");
+        assert!(
+            normalised < 0.1 * raw,
+            "mean |V_tot - target|: {normalised} normalised against {raw} raw"
+        );
     }
 
     /// A^D's sign where following the order helps the team: Q_tot rewards actions near the
