@@ -52,6 +52,13 @@
 //!
 //! `traco-nocaf` (the paper's ablation) is the same network with alpha = 0: no A^D, no
 //! eq.-12 term, Q_tot not trained.
+//!
+//! Options the paper is silent on (all off or equal to `network.hidden` by default):
+//! `traco.coordinator_hidden` and `traco.team_hidden` size the order MLP and the team
+//! trunk apart from the actor; `traco.q_dueling` makes Q_tot = stop_grad(V_tot) + the head;
+//! `traco.team_value_norm` standardises V_tot's and Q_tot's targets by running statistics
+//! ([`ValueNorm`]); A^D is then taken in reward units, and eq. 12 ascends the standardised
+//! Q_tot (its gradient does not grow with the reward's scale).
 
 use std::collections::HashMap;
 use std::sync::Arc;
