@@ -124,11 +124,11 @@ fn main() {
         update_ms.push(t.elapsed().as_secs_f64() * 1e3);
     }
     update_ms.remove(0); // warm-up
-    let team = team.map_or(String::new(), |w| {
+    let team_label = team.map_or(String::new(), |w| {
         format!(", coordinator and team [{w}, {w}]")
     });
     println!(
-        "learn_update {algo} hidden [{hidden}, {hidden}]{team}, {threads} torch thread(s): act {:.2} ms / env step ({AGENTS} agents), \
+        "learn_update {algo} hidden [{hidden}, {hidden}]{team_label}, {threads} torch thread(s): act {:.2} ms / env step ({AGENTS} agents), \
          update {:.0} ms / {} agent-steps (median of {reps}; OpenBLAS kernel {})",
         median(act_ms),
         median(update_ms),

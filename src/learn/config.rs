@@ -343,8 +343,10 @@ pub struct TracoConfig {
     pub q_dueling: bool,
     /// V_tot and Q_tot learn their targets standardised by running statistics (MAPPO's
     /// value normalisation, `learn::value_norm`); their outputs are mapped back to reward
-    /// units for the returns, A^D and the logs. The domain return sums up to 16 agents'
-    /// rewards, a scale Adam's step needs thousands of updates to reach. Off: raw targets.
+    /// units for the returns, A^D and the logs. The domain return sums the rewards of the
+    /// agent and up to 16 neighbours, a scale Adam's step needs thousands of updates to
+    /// reach. Eq. 12 then ascends the standardised Q_tot, so `order_ascent_coef` acts on a
+    /// gradient divided by the returns' std. Off: raw targets.
     #[serde(skip_serializing_if = "is_false")]
     pub team_value_norm: bool,
 }

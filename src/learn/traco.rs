@@ -672,7 +672,10 @@ impl Learner for Traco {
             .collect();
         let team = &self.nets.team;
         let features = tch::no_grad(|| team.features(&obs, &domain));
-        let v_tot = self.batch_values(|| team.to_reward_units(&team.v_tot(&features)), n);
+        // V_tot's outputs as the network gives them (the value clip's centre) and in
+        // reward units (for the returns).
+        let v_tot_output = self.batch_values(|| team.v_tot(&features), n);
+        let v_tot = self.batch_values(|| team.to_reward_units(&vector(&v_tot_output)), n);
         let final_domain = self.domain_pool(&finals, None);
         let next_v_tot = self.batch_values(
             || self.nets.v_tot_of(&self.obs(&finals), &final_domain),
@@ -680,12 +683,6 @@ impl Learner for Traco {
         );
         let (ret_tot, q_target) =
             team_targets(&batch.spans, &r_tot, &v_tot, &next_v_tot, gamma, lambda);
-        // With value normalisation the statistics take this batch's returns first, then
-        // the targets and the old predictions are put in the new output units (MAPPO).
-        if let Some(norm) = self.nets.team.norm.as_mut() {
-            norm.update(&ret_tot);
-        }
-        let team = &self.nets.team;
 
         // A^D (eq. 5): Q_tot of the taken action against Q_tot of a(z^-), the policy mean
         // under the null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's
@@ -708,6 +705,14 @@ impl Learner for Traco {
         } else {
             (vec![0.0; n], None)
         };
+        // With value normalisation the statistics take this batch's returns now (after
+        // every use of the old ones: the returns, A^D) and the targets are standardised
+        // with them; the value clip stays centred on the network's own old outputs
+        // (MAPPO's order).
+        if let Some(norm) = self.nets.team.norm.as_mut() {
+            norm.update(&ret_tot);
+        }
+        let team = &self.nets.team;
         let nb = &self.config.neighbourhood;
         let domain_sizes: Vec<f32> = states
             .iter()
@@ -722,7 +727,7 @@ impl Learner for Traco {
         let (adv_t, ret_t, old_v) = (vector(&adv), vector(&ret), vector(&values));
         let (ret_tot_t, old_v_tot, q_target_t) = (
             vector(&team.to_output_units(&ret_tot)),
-            vector(&team.to_output_units(&v_tot)),
+            vector(&v_tot_output),
             vector(&team.to_output_units(&q_target)),
         );
         // CoPO's value clip is in reward units; the team's outputs may be standardised.
@@ -963,86 +968,156 @@ mod tests {
         assert!((q[0] as f64 - (11.5 + 0.99 * v_final)).abs() < 1e-5);
     }
 
-    /// With `traco.team_value_norm` V_tot learns domain returns of 80-2,640 in 30 updates
-    /// (mean error about 11), where the raw network is still near its initial scale (about
-    /// 1,440); the statistics
-    /// are a variable of the model (checkpoints carry them) that no optimiser moves.
+    /// A TraCo learner for the value-normalisation tests ([16] networks, lambda = 1, a
+    /// high learning rate so that a few updates show the scale, `epochs` per update) and a 40-step
+    /// trajectory whose domain return (agent and 3 neighbours at 20 each per step) is
+    /// 80 (1 - 0.99^(40 - k)) / 0.01 + 0.99^(40 - k) V_tot(final) at step k: 80 ... 2,640.
+    fn value_norm_case(norm: bool, epochs: usize) -> (Traco, Rollout, AgentState) {
+        use crate::learn::buffer::{StepRecord, Trajectory, TrajectoryEnd};
+        let mut c = LearnConfig {
+            algorithm: AlgorithmName::Traco,
+            ..Default::default()
+        };
+        c.network.hidden = vec![16];
+        c.traco.team_value_norm = norm;
+        c.ppo.gae_lambda = 1.0;
+        c.ppo.learning_rate = 1e-2;
+        c.ppo.epochs = epochs;
+        tch::manual_seed(3);
+        let t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
+        let steps: Vec<StepRecord> = (0..40)
+            .map(|k| StepRecord {
+                state: state(vec![0.02 * k as f32, 0.5, 0.3], 3),
+                context: ActorContext::default(),
+                raw_action: [0.0, 0.0],
+                log_prob: 0.0,
+                dist: Default::default(),
+                reward: 20.0,
+                neighbour_actions: vec![[0.0; 2]; 3],
+                neighbour_rewards: vec![20.0; 3],
+                global_reward: 0.0,
+            })
+            .collect();
+        let last = state(vec![0.8, 0.5, 0.3], 3);
+        let rollout = Rollout {
+            trajectories: vec![Trajectory {
+                agent: AgentId("a".into()),
+                episode: 0,
+                steps,
+                end: TrajectoryEnd::Terminated(last.clone()),
+            }],
+            env_steps: 40,
+        };
+        (t, rollout, last)
+    }
+
+    /// V_tot in reward units over the rollout's steps, and the mean |V_tot - target| (the
+    /// target with V_tot's own value of the final state).
+    fn v_tot_error(t: &Traco, rollout: &Rollout, last: &AgentState) -> (Vec<f32>, f64) {
+        let states: Vec<&AgentState> = rollout.steps().map(|s| &s.state).collect();
+        let domain = t.domain_pool(&states, None);
+        let v = to_vec(&tch::no_grad(|| t.nets.v_tot_of(&t.obs(&states), &domain)));
+        let finals = [last];
+        let final_domain = t.domain_pool(&finals, None);
+        let v_final =
+            tch::no_grad(|| t.nets.v_tot_of(&t.obs(&finals), &final_domain)).double_value(&[0]);
+        let error = v
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                let left = 0.99f64.powi(40 - k as i32);
+                (80.0 * (1.0 - left) / 0.01 + left * v_final - v as f64).abs()
+            })
+            .sum::<f64>()
+            / v.len() as f64;
+        (v, error)
+    }
+
+    /// With `traco.team_value_norm` V_tot learns domain returns of 80-2,640 in 30 updates,
+    /// where the raw network is still near its initial scale; the statistics are a variable
+    /// of the model (checkpoints carry them) that no optimiser holds.
     #[test]
     fn value_normalisation_lets_v_tot_reach_the_scale_of_domain_returns() {
-        use crate::learn::buffer::{StepRecord, Trajectory, TrajectoryEnd};
-        let v_tot_error = |norm: bool| {
-            let mut c = LearnConfig {
-                algorithm: AlgorithmName::Traco,
-                ..Default::default()
-            };
-            c.network.hidden = vec![16];
-            c.traco.team_value_norm = norm;
-            // lambda = 1: the target is the discounted domain reward plus the discounted
-            // V_tot of the final state, whatever V_tot says on the way.
-            c.ppo.gae_lambda = 1.0;
-            c.ppo.learning_rate = 1e-2;
-            tch::manual_seed(3);
-            let mut t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
-            let steps: Vec<StepRecord> = (0..40)
-                .map(|k| StepRecord {
-                    state: state(vec![0.02 * k as f32, 0.5, 0.3], 3),
-                    context: ActorContext::default(),
-                    raw_action: [0.0, 0.0],
-                    log_prob: 0.0,
-                    dist: Default::default(),
-                    reward: 20.0,
-                    neighbour_actions: vec![[0.0; 2]; 3],
-                    neighbour_rewards: vec![20.0; 3],
-                    global_reward: 0.0,
-                })
-                .collect();
-            let last = state(vec![0.8, 0.5, 0.3], 3);
-            let finals = [&last];
-            let rollout = Rollout {
-                trajectories: vec![Trajectory {
-                    agent: AgentId("a".into()),
-                    episode: 0,
-                    steps,
-                    end: TrajectoryEnd::Terminated(last.clone()),
-                }],
-                env_steps: 40,
-            };
-            let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut errors = Vec::new();
+        for norm in [false, true] {
+            let (mut t, rollout, last) = value_norm_case(norm, 5);
             for _ in 0..30 {
                 t.update(&rollout, &mut rng).unwrap();
             }
-            let states: Vec<&AgentState> = rollout.steps().map(|s| &s.state).collect();
-            let domain = t.domain_pool(&states, None);
-            let v = to_vec(&tch::no_grad(|| t.nets.v_tot_of(&t.obs(&states), &domain)));
-            let final_domain = t.domain_pool(&finals, None);
-            let v_final =
-                tch::no_grad(|| t.nets.v_tot_of(&t.obs(&finals), &final_domain)).double_value(&[0]);
-            // The target at step k: 80 (1 - 0.99^(40 - k)) / 0.01 + 0.99^(40 - k) V_tot(final),
-            // 80 ... 2,640 plus the bootstrap.
-            let error: f64 = v
-                .iter()
-                .enumerate()
-                .map(|(k, &v)| {
-                    let left = 0.99f64.powi(40 - k as i32);
-                    (80.0 * (1.0 - left) / 0.01 + left * v_final - v as f64).abs()
-                })
-                .sum::<f64>()
-                / v.len() as f64;
+            errors.push(v_tot_error(&t, &rollout, &last).1);
             let stats = t
                 .model
                 .vs
                 .variables()
                 .get("team_norm.stats")
                 .map(|s| s.requires_grad());
-            (error, stats)
-        };
-        let (raw, raw_stats) = v_tot_error(false);
-        let (normalised, stats) = v_tot_error(true);
-        assert_eq!(raw_stats, None);
-        assert_eq!(stats, Some(false), "a variable of the model, not a weight");
+            assert_eq!(
+                stats,
+                norm.then_some(false),
+                "a variable of the model, not a weight"
+            );
+            let optimised: Vec<String> = t.model.optimisers[0]
+                .1
+                .state_tensors("opt.main")
+                .into_iter()
+                .map(|(name, _)| name)
+                .collect();
+            assert!(
+                optimised.iter().any(|n| n.contains("v_tot.out")),
+                "{optimised:?}"
+            );
+            assert!(
+                !optimised.iter().any(|n| n.contains("team_norm")),
+                "{optimised:?}"
+            );
+        }
+        let (raw, normalised) = (errors[0], errors[1]);
         assert!(
             normalised < 0.1 * raw,
             "mean |V_tot - target|: {normalised} normalised against {raw} raw"
+        );
+    }
+
+    /// The first update, where the statistics jump from (0, 1) to the batch's (mean about
+    /// 1,300, far beyond the value clip of 100): V_tot's value clip is centred on the
+    /// network's own outputs, so the update (30 epochs) moves them towards the standardised
+    /// targets: loss 0.88 -> 0.51. Centred on the old outputs re-expressed in the new units,
+    /// the clipped terms pinned the loss to a band away from the network: 0.88 -> 2.12.
+    #[test]
+    fn the_first_normalised_update_moves_v_tot_towards_the_targets() {
+        let (mut t, rollout, last) = value_norm_case(true, 30);
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let states: Vec<&AgentState> = rollout.steps().map(|s| &s.state).collect();
+        let domain = t.domain_pool(&states, None);
+        let outputs = |t: &Traco| {
+            let team = &t.nets.team;
+            to_vec(&tch::no_grad(|| {
+                team.v_tot(&team.features(&t.obs(&states), &domain))
+            }))
+        };
+        let before = outputs(&t);
+        t.update(&rollout, &mut rng).unwrap();
+        let after = outputs(&t);
+        // The targets in the new output units (V_tot(final)'s share is small: 0.99^40 of it
+        // at most, and it is of the targets' own scale).
+        let (v, _) = v_tot_error(&t, &rollout, &last);
+        let targets: Vec<f32> = (0..v.len())
+            .map(|k| 80.0 * (1.0 - 0.99f32.powi(40 - k as i32)) / 0.01)
+            .collect();
+        let targets = t.nets.team.to_output_units(&targets);
+        let mse = |out: &[f32]| {
+            out.iter()
+                .zip(&targets)
+                .map(|(o, z)| (o - z).powi(2))
+                .sum::<f32>()
+                / out.len() as f32
+        };
+        assert!(
+            mse(&after) < 0.9 * mse(&before),
+            "standardised V_tot loss {} -> {}",
+            mse(&before),
+            mse(&after)
         );
     }
 

@@ -10,7 +10,10 @@
 //! The statistics are a debiased exponential average of the batches' mean and mean square
 //! (MAPPO's rule; with `beta` close to 1 the average of all batches so far, which moves
 //! slowly enough that the network's outputs keep their meaning from one update to the
-//! next). They are non-trainable variables of the model, so checkpoints carry them.
+//! next). The price: after k updates the newest batch weighs about 1/k, so the statistics
+//! lag returns that keep rising (the std then includes that drift). They are non-trainable
+//! variables of the model, so checkpoints carry them; stored in f32, whose rounding (about
+//! 1e-7 of the value per update) is far below what the targets' noise allows.
 
 use tch::{nn, Tensor};
 
