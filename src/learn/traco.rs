@@ -924,7 +924,7 @@ mod tests {
     /// trains towards at the last step is r_tot + gamma V_tot(final), which differs from r_tot.
     #[test]
     fn a_terminated_ego_keeps_its_domains_value() {
-        use crate::learn::buffer::{StepRecord, Trajectory, TrajectoryEnd};
+        use crate::learn::buffer::{Trajectory, TrajectoryEnd};
         let t = small(1);
         let last = state(vec![0.3, 0.2, 0.1], 3);
         let finals = [&last];
@@ -934,17 +934,7 @@ mod tests {
             v_final.abs() > 1e-4,
             "an untrained V_tot of a busy domain is not exactly 0"
         );
-        let step = StepRecord {
-            state: state(vec![0.1, 0.2, 0.3], 3),
-            context: ActorContext::default(),
-            raw_action: [0.0, 0.0],
-            log_prob: 0.0,
-            dist: Default::default(),
-            reward: 10.0,
-            neighbour_actions: vec![[0.0; 2]; 3],
-            neighbour_rewards: vec![0.5; 3],
-            global_reward: 0.0,
-        };
+        let step = still_step(state(vec![0.1, 0.2, 0.3], 3), 10.0, 0.5);
         let rollout = Rollout {
             trajectories: vec![Trajectory {
                 agent: AgentId("a".into()),
@@ -968,6 +958,27 @@ mod tests {
         assert!((q[0] as f64 - (11.5 + 0.99 * v_final)).abs() < 1e-5);
     }
 
+    /// A step under the null order with action 0 everywhere: `reward` for the agent and
+    /// `neighbour_reward` for each of its neighbours.
+    fn still_step(
+        state: AgentState,
+        reward: f32,
+        neighbour_reward: f32,
+    ) -> crate::learn::buffer::StepRecord {
+        let k = state.neighbours.len();
+        crate::learn::buffer::StepRecord {
+            state,
+            context: ActorContext::default(),
+            raw_action: [0.0, 0.0],
+            log_prob: 0.0,
+            dist: Default::default(),
+            reward,
+            neighbour_actions: vec![[0.0; 2]; k],
+            neighbour_rewards: vec![neighbour_reward; k],
+            global_reward: 0.0,
+        }
+    }
+
     /// A TraCo learner for the value-normalisation tests ([16] networks, lambda = 1, a
     /// high learning rate so that a few updates show the scale, `epochs` per update) and a 40-step
     /// trajectory whose domain return (agent and 3 neighbours at 20 each per step) is
@@ -986,17 +997,7 @@ mod tests {
         tch::manual_seed(3);
         let t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
         let steps: Vec<StepRecord> = (0..40)
-            .map(|k| StepRecord {
-                state: state(vec![0.02 * k as f32, 0.5, 0.3], 3),
-                context: ActorContext::default(),
-                raw_action: [0.0, 0.0],
-                log_prob: 0.0,
-                dist: Default::default(),
-                reward: 20.0,
-                neighbour_actions: vec![[0.0; 2]; 3],
-                neighbour_rewards: vec![20.0; 3],
-                global_reward: 0.0,
-            })
+            .map(|k| still_step(state(vec![0.02 * k as f32, 0.5, 0.3], 3), 20.0, 20.0))
             .collect();
         let last = state(vec![0.8, 0.5, 0.3], 3);
         let rollout = Rollout {
