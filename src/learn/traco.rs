@@ -1072,6 +1072,30 @@ mod tests {
                 !optimised.iter().any(|n| n.contains("team_norm")),
                 "{optimised:?}"
             );
+            if norm {
+                // A checkpoint carries the statistics: a fresh learner restored from it has
+                // the same mean and std (a resumed run goes on with them).
+                use crate::learn::checkpoint;
+                let dir = tempfile::tempdir().unwrap();
+                let path = dir.path().join("last.ckpt");
+                let meta = checkpoint::CheckpointMeta {
+                    format_version: checkpoint::FORMAT_VERSION,
+                    config_toml: t.config.to_toml_string(),
+                    obs_size: 3,
+                    iteration: 30,
+                    counters: Default::default(),
+                    env_counters: Vec::new(),
+                    rng: checkpoint::RngState::of(&rng),
+                    update_rng: None,
+                };
+                checkpoint::save(&path, &t, &meta).unwrap();
+                let (mut fresh, _, _) = value_norm_case(true, 5);
+                let loaded = checkpoint::load(&path).unwrap();
+                checkpoint::restore_into(&mut fresh, &loaded, &path).unwrap();
+                let stats = |t: &Traco| t.nets.team.norm.as_ref().unwrap().mean_std();
+                assert!(stats(&t).0 > 100.0, "{:?}", stats(&t));
+                assert_eq!(stats(&fresh), stats(&t));
+            }
         }
         let (raw, normalised) = (errors[0], errors[1]);
         assert!(
