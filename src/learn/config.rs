@@ -382,6 +382,13 @@ fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), LearnError> {
     }
 }
 
+/// Hidden-layer widths: at least one layer, each of positive width.
+fn check_widths(key: &str, widths: &[i64]) -> Result<(), LearnError> {
+    check(!widths.is_empty() && widths.iter().all(|&h| h > 0), || {
+        format!("{key} must be non-empty positive widths, got {widths:?}")
+    })
+}
+
 impl LearnConfig {
     /// The hidden widths of TraCo's order MLP (`traco.coordinator_hidden`, else
     /// `network.hidden`).
@@ -455,15 +462,7 @@ impl LearnConfig {
             format!("ppo.kl_target must be > 0, got {}", p.kl_target)
         })?;
         let n = &self.network;
-        check(
-            !n.hidden.is_empty() && n.hidden.iter().all(|&h| h > 0),
-            || {
-                format!(
-                    "network.hidden must be non-empty positive widths, got {:?}",
-                    n.hidden
-                )
-            },
-        )?;
+        check_widths("network.hidden", &n.hidden)?;
         check((-5.0..=2.0).contains(&n.init_log_std), || {
             format!(
                 "network.init_log_std must be in [-5, 2], got {}",
@@ -536,9 +535,7 @@ impl LearnConfig {
             ("traco.team_hidden", &t.team_hidden),
         ] {
             if let Some(w) = widths {
-                check(!w.is_empty() && w.iter().all(|&h| h > 0), || {
-                    format!("{key} must be non-empty positive widths, got {w:?}")
-                })?;
+                check_widths(key, w)?;
             }
         }
         if self.algorithm == AlgorithmName::TracoNocaf {
