@@ -349,6 +349,13 @@ pub struct TracoConfig {
     /// gradient divided by the returns' std. Off: raw targets.
     #[serde(skip_serializing_if = "is_false")]
     pub team_value_norm: bool,
+    /// With `team_value_norm`, eq. 12 ascends Q_tot in reward units (the standardised
+    /// Q_tot's gradient times the returns' std), as it does without normalisation: Adam
+    /// normalises each weight's step, so the ascent's share of the coordinator's gradient,
+    /// next to the PPO loss's through z, is what this scale sets. Off: the standardised
+    /// Q_tot (a gradient divided by the returns' std). No effect without `team_value_norm`.
+    #[serde(skip_serializing_if = "is_false")]
+    pub order_ascent_in_reward_units: bool,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -370,6 +377,7 @@ impl Default for TracoConfig {
             team_hidden: None,
             q_dueling: false,
             team_value_norm: false,
+            order_ascent_in_reward_units: false,
         }
     }
 }
@@ -594,11 +602,13 @@ mod tests {
         let text = c.to_toml_string();
         assert!(!text.contains("coordinator_hidden") && !text.contains("team_hidden"));
         assert!(!text.contains("q_dueling") && !text.contains("team_value_norm"));
+        assert!(!text.contains("order_ascent_in_reward_units"));
         let mut narrow = c.clone();
         narrow.traco.coordinator_hidden = Some(vec![32]);
         narrow.traco.team_hidden = Some(vec![48, 32]);
         narrow.traco.q_dueling = true;
         narrow.traco.team_value_norm = true;
+        narrow.traco.order_ascent_in_reward_units = true;
         let back = LearnConfig::from_toml_str(&narrow.to_toml_string()).unwrap();
         assert_eq!(back, narrow);
         assert_eq!(back.coordinator_hidden(), &[32]);

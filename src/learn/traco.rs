@@ -58,7 +58,8 @@
 //! trunk apart from the actor; `traco.q_dueling` makes Q_tot = stop_grad(V_tot) + the head;
 //! `traco.team_value_norm` standardises V_tot's and Q_tot's targets by running statistics
 //! ([`ValueNorm`]); A^D is then taken in reward units, and eq. 12 ascends the standardised
-//! Q_tot (its gradient does not grow with the reward's scale).
+//! Q_tot (its gradient does not grow with the reward's scale), or, with
+//! `traco.order_ascent_in_reward_units`, Q_tot in reward units as without normalisation.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -459,6 +460,19 @@ impl Traco {
         self.config.traco.alpha > 0.0
     }
 
+    /// Eq. 12's weight on dQ_out/dz, Q_out being the team critic's output: the coefficient,
+    /// times the returns' std when the ascent is asked in reward units of a standardised
+    /// Q_tot (Q_tot = mean + std Q_out, so dQ_tot/dz = std dQ_out/dz).
+    fn order_ascent_weight(&self) -> f64 {
+        let t = &self.config.traco;
+        let units = if t.order_ascent_in_reward_units {
+            self.nets.team.output_scale()
+        } else {
+            1.0
+        };
+        t.order_ascent_coef * units
+    }
+
     fn obs(&self, states: &[&AgentState]) -> Tensor {
         obs_matrix(
             states.iter().map(|s| (s.obs.as_slice(), &[][..])),
@@ -612,7 +626,6 @@ impl Learner for Traco {
         let cfg = self.config.ppo.clone();
         let (gamma, lambda) = (cfg.gamma as f32, cfg.gae_lambda as f32);
         let alpha = self.config.traco.alpha;
-        let ascent = self.config.traco.order_ascent_coef;
         let caf = self.caf_enabled();
         let batch = CommonBatch::new(rollout);
         let n = batch.len;
@@ -712,6 +725,7 @@ impl Learner for Traco {
         if let Some(norm) = self.nets.team.norm.as_mut() {
             norm.update(&ret_tot);
         }
+        let ascent = self.order_ascent_weight();
         let team = &self.nets.team;
         let nb = &self.config.neighbourhood;
         let domain_sizes: Vec<f32> = states
@@ -1144,6 +1158,59 @@ mod tests {
             mse(&before),
             mse(&after)
         );
+    }
+
+    /// `traco.order_ascent_in_reward_units`: with value normalisation eq. 12's weight is the
+    /// coefficient times the returns' std, and the coordinator comes out of the update
+    /// different; without normalisation the option changes nothing, bit for bit.
+    #[test]
+    fn the_ascent_in_reward_units_weights_eq_12_by_the_returns_std() {
+        let after_update = |norm: bool, reward_units: bool| {
+            let (mut t, mut rollout, _) = value_norm_case(norm, 2);
+            t.config.traco.order_ascent_in_reward_units = reward_units;
+            // Orders issued from each step's state (the case's steps act on the null order,
+            // through which no gradient reaches the coordinator), and a clip range wide
+            // enough that every sample's ratio (its recorded log-prob is a placeholder 0) is
+            // inside it, where eq. 12 acts.
+            t.config.ppo.clip = 1e6;
+            for step in rollout.trajectories[0].steps.iter_mut() {
+                step.context.source = Some(Arc::new(step.state.clone()));
+            }
+            t.update(&rollout, &mut ChaCha8Rng::seed_from_u64(0))
+                .unwrap();
+            let mut coordinator: Vec<(String, Tensor)> = t
+                .model
+                .vs
+                .variables()
+                .into_iter()
+                .filter(|(name, _)| name.starts_with("coordinator"))
+                .collect();
+            coordinator.sort_by(|a, b| a.0.cmp(&b.0));
+            let weights: Vec<f32> = coordinator
+                .iter()
+                .flat_map(|(_, v)| to_vec(&v.flatten(0, -1)))
+                .collect();
+            (t.order_ascent_weight(), t.nets.team.output_scale(), weights)
+        };
+        let coef = crate::learn::config::TracoConfig::default().order_ascent_coef;
+        let (standardised, std, before) = after_update(true, false);
+        let (in_rewards, std_again, after) = after_update(true, true);
+        assert_eq!(std, std_again);
+        assert!(std > 100.0, "returns' std {std}");
+        assert_eq!(standardised, coef);
+        assert!(
+            (in_rewards - coef * std).abs() < 1e-9 * in_rewards,
+            "{in_rewards}"
+        );
+        let moved = before.iter().zip(&after).filter(|(a, b)| a != b).count();
+        assert!(
+            moved > 0,
+            "the coordinator's weights ignore the ascent's scale"
+        );
+        let (raw, one, raw_before) = after_update(false, false);
+        let (raw_again, _, raw_after) = after_update(false, true);
+        assert_eq!((raw, raw_again, one), (coef, coef, 1.0));
+        assert_eq!(raw_before, raw_after);
     }
 
     /// A^D's sign where following the order helps the team: Q_tot rewards actions near the
