@@ -221,3 +221,31 @@ fn cell_configs_name_their_algorithm_and_the_folders_made_before_still_match() {
     assert!(!ippo_s0.is_same_training(&identity_of("tollgate-ippo-s1")));
     assert!(!ippo_s0.is_same_training(&identity_of("tollgate-traco-nocaf-s0")));
 }
+
+#[test]
+fn every_shipped_grid_plans() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/experiments");
+    let mut grids: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    grids.sort();
+    assert!(grids.len() >= 7, "{grids:?}");
+    for path in grids {
+        let file = format!(
+            "configs/experiments/{}",
+            path.file_name().unwrap().to_str().unwrap()
+        );
+        let plan = plan_of(&file);
+        assert!(
+            plan.cells.iter().any(|c| !c.is_baseline()),
+            "{file}: no training cell"
+        );
+        // Every written cell config is a run config this binary accepts.
+        for (config, text) in &plan.configs {
+            RunConfig::from_toml_str(text, &config.display().to_string())
+                .unwrap_or_else(|e| panic!("{file}: {}: {e}", config.display()));
+        }
+    }
+}
