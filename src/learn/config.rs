@@ -220,6 +220,7 @@ pub struct NetworkConfig {
     /// Hidden layer widths of the actor and of every critic, tanh. [64, 64]: on the
     /// intersection IPPO learned as well as with CoPO's [256, 256] (and [128, 128]) in 100k
     /// steps over 2 seeds, and trains 2.5x faster (TraCo 2x): docs/results.md, "widths".
+    /// configs/tollgate.toml sets [256, 256], where TraCo gains from the width.
     pub hidden: Vec<i64>,
     /// Initial value of the state-independent log standard deviation of the Gaussian
     /// policy (-0.5: std 0.61, so few samples of a zero mean leave [-1, 1]).
@@ -346,7 +347,8 @@ pub struct TracoConfig {
     /// units for the returns, A^D and the logs. The domain return sums the rewards of the
     /// agent and up to 16 neighbours, a scale Adam's step needs thousands of updates to
     /// reach. Eq. 12 then ascends the standardised Q_tot, so `order_ascent_coef` acts on a
-    /// gradient divided by the returns' std. Off: raw targets.
+    /// gradient divided by the returns' std (unless `order_ascent_in_reward_units`). Off:
+    /// raw targets.
     #[serde(skip_serializing_if = "is_false")]
     pub team_value_norm: bool,
     /// With `team_value_norm`, eq. 12 ascends Q_tot in reward units (the standardised
@@ -526,6 +528,11 @@ impl LearnConfig {
         check(t.order_ascent_coef >= 0.0, || {
             "traco.order_ascent_coef must be >= 0".into()
         })?;
+        check(!t.order_ascent_in_reward_units || t.team_value_norm, || {
+            "traco.order_ascent_in_reward_units needs traco.team_value_norm = true (without \
+             it Q_tot is in reward units already)"
+                .into()
+        })?;
         check((0.0..1.0).contains(&t.null_order_prob), || {
             format!(
                 "traco.null_order_prob must be in [0, 1), got {}",
@@ -616,6 +623,10 @@ mod tests {
         assert_eq!(c.team_hidden(), c.network.hidden.as_slice());
         let bad = LearnConfig::from_toml_str("[traco]\nheads = 3\n").unwrap();
         assert!(bad.resolve().is_err());
+        let alone =
+            LearnConfig::from_toml_str("[traco]\norder_ascent_in_reward_units = true\n").unwrap();
+        let err = alone.resolve().unwrap_err().to_string();
+        assert!(err.contains("needs traco.team_value_norm"), "{err}");
         assert_eq!(
             "traco-nocaf".parse::<AlgorithmName>().unwrap(),
             AlgorithmName::TracoNocaf

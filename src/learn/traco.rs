@@ -1193,8 +1193,8 @@ mod tests {
             (t.order_ascent_weight(), t.nets.team.output_scale(), weights)
         };
         let coef = crate::learn::config::TracoConfig::default().order_ascent_coef;
-        let (standardised, std, before) = after_update(true, false);
-        let (in_rewards, std_again, after) = after_update(true, true);
+        let (standardised, std, flag_off) = after_update(true, false);
+        let (in_rewards, std_again, flag_on) = after_update(true, true);
         assert_eq!(std, std_again);
         assert!(std > 100.0, "returns' std {std}");
         assert_eq!(standardised, coef);
@@ -1202,15 +1202,19 @@ mod tests {
             (in_rewards - coef * std).abs() < 1e-9 * in_rewards,
             "{in_rewards}"
         );
-        let moved = before.iter().zip(&after).filter(|(a, b)| a != b).count();
+        let moved = flag_off
+            .iter()
+            .zip(&flag_on)
+            .filter(|(a, b)| a != b)
+            .count();
         assert!(
             moved > 0,
             "the coordinator's weights ignore the ascent's scale"
         );
-        let (raw, one, raw_before) = after_update(false, false);
-        let (raw_again, _, raw_after) = after_update(false, true);
+        let (raw, one, raw_flag_off) = after_update(false, false);
+        let (raw_again, _, raw_flag_on) = after_update(false, true);
         assert_eq!((raw, raw_again, one), (coef, coef, 1.0));
-        assert_eq!(raw_before, raw_after);
+        assert_eq!(raw_flag_off, raw_flag_on);
     }
 
     /// A^D's sign where following the order helps the team: Q_tot rewards actions near the
