@@ -1165,8 +1165,13 @@ mod tests {
     /// different; without normalisation the option changes nothing, bit for bit.
     #[test]
     fn the_ascent_in_reward_units_weights_eq_12_by_the_returns_std() {
+        // Every learner starts from these weights: tch's generator is global, so another
+        // test drawing from it between a case's `manual_seed` and its initialisation
+        // would give the learners different weights (seen: a returns' std off by 3e-5).
+        let (template, _, _) = value_norm_case(true, 2);
         let after_update = |norm: bool, reward_units: bool| {
             let (mut t, mut rollout, _) = value_norm_case(norm, 2);
+            t.model.vs.copy(&template.model.vs).unwrap();
             t.config.traco.order_ascent_in_reward_units = reward_units;
             // Orders issued from each step's state (the case's steps act on the null order,
             // through which no gradient reaches the coordinator), and a clip range wide
