@@ -8,6 +8,15 @@ import csv, sys
 bucket = int(sys.argv[1])
 runs = sys.argv[2:]
 data = {r: list(csv.DictReader(open(f'{r}/progress.csv'))) for r in runs}
+# Success is a mean over the rows in which an episode ended (the `episodes` column grew): a
+# row without one logs 0 (every other row of a 500-step-batch run); tables printed before this
+# comment was added (2026-12-22) averaged those rows in, which halved the column.
+for rows in data.values():
+    before = 0
+    for x in rows:
+        if int(x['episodes']) <= before:
+            x['success_rate'] = ''
+        before = max(before, int(x['episodes']))
 print('| env steps | ' + ' | '.join(r.rstrip('/').split('/')[-1] for r in runs) + ' |')
 print('|---' * (len(runs) + 1) + '|')
 top = max(int(rows[-1]['env_steps']) for rows in data.values())
