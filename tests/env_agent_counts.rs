@@ -92,6 +92,8 @@ fn more_agents_than_slots_is_a_clear_error() {
         agents: Some(slots + 1),
         horizon: None,
         reward: Default::default(),
+        lidar_frames: None,
+        end_at_horizon: false,
         seed: 0,
     };
     let err = build_envs(&spec, 1).unwrap_err().to_string();

@@ -675,3 +675,42 @@ fn a_full_lateral_action_moves_the_car_its_whole_step_sideways() {
         "only {checked} seed(s) spawned on a middle lane"
     );
 }
+
+/// After the horizon the agents on the road drive on until they finish (the reference's
+/// episode end), or until their own step limit; `end_at_horizon` truncates them at the
+/// horizon instead. One car on the 200 m line at a gentle throttle needs about 145 steps.
+#[test]
+fn agents_drive_on_past_the_horizon_unless_end_at_horizon() {
+    let dir = tempfile::tempdir().unwrap();
+    let finish = |end_at_horizon: bool, max_agent_steps: u64| {
+        let mut c = line_scenario(dir.path(), 1);
+        // 60 steps: the episode's cap (5 horizons) lies past the car's 145 steps.
+        c.horizon = Some(60);
+        c.end_at_horizon = end_at_horizon;
+        c.max_agent_steps = max_agent_steps;
+        let mut env = SumoEnv::new(c).unwrap();
+        env.reset(1).unwrap();
+        let id = env.agents()[0].clone();
+        let (outcome, _, r) = run_until_done(&mut env, &id, |_| [0.3, 0.0], 2000);
+        let steps = env.core().episode_step();
+        // Respawns stop at the horizon: nobody replaces the finished car.
+        assert!(
+            r.observations.keys().all(|k| *k == id),
+            "{:?}",
+            r.observations.keys()
+        );
+        assert!(env.agents().is_empty());
+        let m = env.last_episode_metrics().unwrap().clone();
+        (outcome, steps, m)
+    };
+    let (o, steps, m) = finish(false, 1000);
+    assert_eq!(o, Outcome::Success);
+    assert!(steps > 100, "succeeded at step {steps}");
+    assert_eq!((m.spawned, m.successes, m.truncated), (1, 1, 0));
+    let (o, steps, m) = finish(true, 1000);
+    assert_eq!((o, steps), (Outcome::Horizon, 60));
+    assert_eq!((m.spawned, m.successes, m.truncated), (1, 0, 1));
+    // The agent's own limit still truncates it past the horizon.
+    let (o, steps, _) = finish(false, 100);
+    assert_eq!((o, steps), (Outcome::Horizon, 100));
+}

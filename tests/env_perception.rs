@@ -348,3 +348,61 @@ fn agents_start_in_a_lane_that_leads_to_their_destination() {
         wrong + right
     );
 }
+
+/// `lidar_frames = 3`: the observation carries the current scan and the two previous steps'
+/// (newest first) at its end; a newborn's history repeats its first scan.
+#[test]
+fn lidar_frames_stack_the_previous_scans() {
+    let mut c = SumoEnvConfig::for_net(NET);
+    c.lidar_frames = 3;
+    let mut env = SumoEnv::new(c).unwrap();
+    let layout = ObservationLayout::for_scenario(traco_sumo::scenario::ScenarioKind::Intersection)
+        .with_lidar_frames(3);
+    assert_eq!(env.observation_size(), 91 + 2 * 72);
+    assert_eq!(layout.size(), env.observation_size());
+    let (start, rays) = (layout.lidar_start(), 72);
+    let scan = |o: &[f32], k: usize| -> Vec<f32> {
+        if k == 0 {
+            o[start..start + rays].to_vec()
+        } else {
+            o[91 + (k - 1) * rays..91 + k * rays].to_vec()
+        }
+    };
+    let (mut last, _) = env.reset(5).unwrap();
+    for o in last.values() {
+        assert_eq!(scan(o, 1), scan(o, 0));
+        assert_eq!(scan(o, 2), scan(o, 0));
+    }
+    let mut changed = 0;
+    let mut compared = 0;
+    for _ in 0..20 {
+        let plan: BTreeMap<AgentId, Drive> = env
+            .agents()
+            .into_iter()
+            .map(|id| (id, Drive::Hold(6.0)))
+            .collect();
+        let step = env.step(&actions(&env, &plan)).unwrap();
+        for (id, o) in &step.observations {
+            let Some(before) = last.get(id) else {
+                // Born in this step: its history is its first scan.
+                assert_eq!(scan(o, 1), scan(o, 0), "{id:?}");
+                continue;
+            };
+            assert_eq!(scan(o, 1), scan(before, 0), "{id:?}");
+            assert_eq!(scan(o, 2), scan(before, 1), "{id:?}");
+            compared += 1;
+            changed += usize::from(scan(o, 0) != scan(before, 0));
+        }
+        last = step.observations;
+    }
+    // The cars move, so the scans change from step to step (else the test compares nothing).
+    assert!(
+        compared > 100 && changed > compared / 4,
+        "{changed} of {compared}"
+    );
+
+    let mut c = SumoEnvConfig::for_net(NET);
+    c.lidar_frames = 0;
+    let err = SumoEnv::new(c).unwrap_err().to_string();
+    assert!(err.contains("lidar_frames"), "{err}");
+}

@@ -62,6 +62,7 @@ fn vec_env() -> VecEnv {
     let mut c = SumoEnvConfig::for_net("sumo_nets/intersection.net.xml");
     c.num_agents = Some(8);
     c.horizon = Some(30);
+    c.end_at_horizon = true;
     VecEnv::new(&c, 2, true).unwrap()
 }
 

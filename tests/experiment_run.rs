@@ -43,6 +43,7 @@ plot_every = 100
 [overrides.env]
 agents = 4
 horizon = 30
+end_at_horizon = true
 
 [overrides.learn.ppo]
 train_batch = 48

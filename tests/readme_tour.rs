@@ -22,6 +22,7 @@ plot_every = 1
 [env]
 agents = 6
 horizon = 30
+end_at_horizon = true
 
 [learn]
 seed = 0

@@ -54,6 +54,7 @@ plot_every = 1
 net = "{}"
 agents = 6
 horizon = 40
+end_at_horizon = true
 
 [learn]
 algorithm = "traco"

@@ -67,7 +67,7 @@ fn stuck_sumo_run(tmp: &Path) -> (String, String) {
         &cfg,
         format!(
             "[run]\nsteps = 16\ncheckpoint_every = 1\nplot_every = 100\n\n[env]\nnet = \"{net}\"\n\
-             agents = 4\nhorizon = 30\n\n[learn]\nalgorithm = \"ippo\"\nseed = 5\n\n[learn.ppo]\n\
+             agents = 4\nhorizon = 30\nend_at_horizon = true\n\n[learn]\nalgorithm = \"ippo\"\nseed = 5\n\n[learn.ppo]\n\
              train_batch = 32\nminibatch = 16\nepochs = 1\n\n[learn.network]\nhidden = [8, 8]\n"
         ),
     )

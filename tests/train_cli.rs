@@ -393,6 +393,7 @@ plot_every = 100
 net = "{net}"
 agents = {agents}
 horizon = {HORIZON}
+end_at_horizon = true
 
 [learn]
 algorithm = "{algo}"

@@ -89,6 +89,11 @@ pub struct EnvSpec {
     pub horizon: Option<usize>,
     /// Changes to the scenario's reward (SUMO nets only).
     pub reward: RewardOverrides,
+    /// Lidar scans per observation; `None` keeps the reference's one (SUMO nets only).
+    pub lidar_frames: Option<usize>,
+    /// Truncate every agent still driving at the horizon (SUMO nets; the synthetic track
+    /// always ends at its horizon).
+    pub end_at_horizon: bool,
     /// Base seed of the env's own randomness (SUMO's `--seed`); episodes are reset with the
     /// learner's episode seeds.
     pub seed: u64,
@@ -141,6 +146,12 @@ fn build_synthetic(spec: &EnvSpec) -> Result<AnyEnv, FactoryError> {
     if !spec.reward.is_empty() {
         return Err(FactoryError::Invalid(
             "env.reward changes a SUMO scenario's reward; the synthetic track has its own".into(),
+        ));
+    }
+    if spec.lidar_frames.is_some() {
+        return Err(FactoryError::Invalid(
+            "env.lidar_frames stacks a SUMO scenario's lidar scans; the synthetic track has no lidar"
+                .into(),
         ));
     }
     let mut config = SyntheticConfig::default();
@@ -211,6 +222,8 @@ fn sumo_config_of(
         horizon,
         sumo_seed: spec.seed,
         reward: spec.reward,
+        lidar_frames: spec.lidar_frames.unwrap_or(1),
+        end_at_horizon: spec.end_at_horizon,
         ..SumoEnvConfig::default()
     })
 }

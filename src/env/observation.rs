@@ -15,8 +15,11 @@
 //! | navigation | 5 per checkpoint (0 or 2 checkpoints) | see [`NavigationTarget`] |
 //! | lidar | n rays | distance / range |
 //! | toll flags | 0 or 2: inside the toll block, stayed long enough | 0 / 1 |
+//! | previous lidar scans | n rays x (lidar_frames - 1), newest first; none by default | distance / range |
 //!
 //! Sizes: 91 (intersection, parking lot), 96 (bottleneck), 156 (tollgate), as in the reference.
+//! The previous scans are an option beyond the reference (`lidar_frames`): one scan tells
+//! where the other cars are, not where they are going, and two tell both.
 //! Where the SUMO version differs from MetaDrive's (heading error, yaw rate, curvature), it
 //! keeps the reference's size and range but uses a mapping that is monotone and signed.
 
@@ -61,7 +64,18 @@ pub struct ObservationLayout {
     pub lidar: LidarConfig,
     /// Whether the 2 toll flags are appended.
     pub toll_flags: bool,
+    /// Lidar scans per observation: the current one plus `lidar_frames - 1` previous steps'
+    /// (appended at the end, newest first); 1 (the reference) has no history.
+    #[serde(default = "one")]
+    pub lidar_frames: usize,
 }
+
+fn one() -> usize {
+    1
+}
+
+/// Most lidar scans one observation may stack (`lidar_frames`; the env's error message says 8).
+pub const MAX_LIDAR_FRAMES: usize = 8;
 
 /// A named, contiguous part of the observation vector.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -89,6 +103,7 @@ impl ObservationLayout {
                     navigation_checkpoints: 2,
                     lidar: LidarConfig::default(),
                     toll_flags: false,
+                    lidar_frames: 1,
                 }
             }
             // MetaDrive's MABottleneck: side_detector and lane_line_detector with 4 lasers
@@ -99,6 +114,7 @@ impl ObservationLayout {
                 navigation_checkpoints: 2,
                 lidar: LidarConfig::default(),
                 toll_flags: false,
+                lidar_frames: 1,
             },
             // MetaDrive's MATollgate: side detector 72 x 20 m, lane-line detector 4 x 20 m,
             // lidar 72 x 20 m, no navigation, 2 toll flags.
@@ -108,8 +124,22 @@ impl ObservationLayout {
                 navigation_checkpoints: 0,
                 lidar: LidarConfig::new(72, 20.0),
                 toll_flags: true,
+                lidar_frames: 1,
             },
         }
+    }
+
+    /// The same layout with `frames` lidar scans per observation (see `lidar_frames`).
+    pub fn with_lidar_frames(self, frames: usize) -> Self {
+        ObservationLayout {
+            lidar_frames: frames,
+            ..self
+        }
+    }
+
+    /// Values of the previous lidar scans (0 without history).
+    pub fn previous_lidar_values(&self) -> usize {
+        self.lidar.num_rays * self.lidar_frames.saturating_sub(1)
     }
 
     /// Number of edge values (2 distances or the side detector's rays).
@@ -130,7 +160,7 @@ impl ObservationLayout {
 
     /// The named sections in order; they tile `0..size()`.
     pub fn sections(&self) -> Vec<LayoutSection> {
-        let parts: [(&'static str, usize); 10] = [
+        let parts: [(&'static str, usize); 11] = [
             (
                 match self.edge_sensing {
                     EdgeSensing::Distances => "road edge distances (left, right)",
@@ -159,6 +189,10 @@ impl ObservationLayout {
                 "toll flags (inside, stayed long enough)",
                 if self.toll_flags { 2 } else { 0 },
             ),
+            (
+                "previous lidar scans (newest first)",
+                self.previous_lidar_values(),
+            ),
         ];
         let mut start = 0;
         parts
@@ -183,7 +217,10 @@ impl ObservationLayout {
 
     /// Index of the first lidar reading (ray 0, straight ahead).
     pub fn lidar_start(&self) -> usize {
-        self.size() - self.lidar.num_rays - if self.toll_flags { 2 } else { 0 }
+        FIXED_EGO_VALUES
+            + self.edge_values()
+            + self.lane_values()
+            + VALUES_PER_CHECKPOINT * self.navigation_checkpoints
     }
 
     /// Total length of the observation vector.
@@ -194,6 +231,7 @@ impl ObservationLayout {
             + VALUES_PER_CHECKPOINT * self.navigation_checkpoints
             + self.lidar.num_rays
             + if self.toll_flags { 2 } else { 0 }
+            + self.previous_lidar_values()
     }
 }
 
@@ -288,6 +326,9 @@ pub struct ObservationInputs<'a> {
     pub navigation: &'a [NavigationTarget],
     /// Lidar readings in [0, 1].
     pub lidar: &'a [f32],
+    /// The previous steps' lidar readings, newest first (`previous_lidar_values()` of them;
+    /// empty without history).
+    pub previous_lidar: &'a [f32],
     /// Side-detector readings (empty when the layout uses edge distances).
     pub side_detector: &'a [f32],
     /// Lane-line-detector readings (empty when the layout uses the lateral offset).
@@ -381,6 +422,11 @@ impl ObservationBuilder {
             }
         };
         expect("lidar readings", l.lidar.num_rays, inputs.lidar)?;
+        expect(
+            "previous lidar readings",
+            l.previous_lidar_values(),
+            inputs.previous_lidar,
+        )?;
         let side_rays = match l.edge_sensing {
             EdgeSensing::Distances => 0,
             EdgeSensing::SideDetector(c) => c.num_rays,
@@ -439,6 +485,7 @@ impl ObservationBuilder {
                 0.0
             });
         }
+        out.extend(inputs.previous_lidar.iter().map(|&v| unit(v as f64)));
         debug_assert_eq!(out.len(), self.size());
         Ok(())
     }
@@ -508,6 +555,7 @@ mod tests {
             frame: EgoFrame::new(Point2::new(0.0, 0.0), 0.0),
             navigation: nav,
             lidar,
+            previous_lidar: &[],
             side_detector: side,
             lane_line_detector: lane,
             toll: TollFlags {
@@ -548,6 +596,32 @@ mod tests {
                 assert_eq!(w[0].range.end, w[1].range.start);
             }
         }
+    }
+
+    #[test]
+    fn previous_lidar_scans_go_last_and_keep_the_lidar_start() {
+        let base = ObservationLayout::for_scenario(ScenarioKind::Tollgate);
+        let l = base.with_lidar_frames(2);
+        assert_eq!(l.size(), 156 + 72);
+        assert_eq!(l.lidar_start(), base.lidar_start());
+        let last = l.sections().pop().unwrap();
+        assert_eq!(last.name, "previous lidar scans (newest first)");
+        assert_eq!(last.range, 156..228);
+        let b = ObservationBuilder::new(l, ObservationScales::default());
+        let e = ego();
+        let (lidar, side, lane) = (vec![0.25; 72], vec![0.5; 72], vec![0.5; 4]);
+        let previous = vec![0.75; 72];
+        let mut i = inputs(&e, &[], &lidar, &side, &lane);
+        // The history must have one scan's values.
+        assert!(b.compose(&i).is_err());
+        i.previous_lidar = &previous;
+        let o = b.compose(&i).unwrap();
+        assert_eq!(o.len(), 228);
+        assert!(o[l.lidar_start()..l.lidar_start() + 72]
+            .iter()
+            .all(|&v| v == 0.25));
+        assert_eq!(&o[154..156], &[1.0, 0.0]);
+        assert!(o[156..].iter().all(|&v| v == 0.75));
     }
 
     #[test]

@@ -173,6 +173,27 @@ pub struct OutcomeRules {
     pub horizon: u64,
     /// Per-agent step limit.
     pub max_agent_steps: u64,
+    /// Whether the horizon truncates every agent still driving (the rule before 2026-12-22).
+    /// Without it (the reference, MetaDrive's multi-agent envs) respawns stop at the horizon
+    /// and the agents still driving go on until they finish or reach `max_agent_steps`;
+    /// the episode is cut at [`HORIZON_CAP`] x the horizon.
+    #[serde(default)]
+    pub end_at_horizon: bool,
+}
+
+/// The episode's hard cap in horizons when agents drive on past the horizon (MetaDrive's
+/// `5 * horizon`).
+pub const HORIZON_CAP: u64 = 5;
+
+impl OutcomeRules {
+    /// The episode step at which every agent still driving is truncated.
+    pub fn episode_cap(&self) -> u64 {
+        if self.end_at_horizon {
+            self.horizon
+        } else {
+            self.horizon.saturating_mul(HORIZON_CAP)
+        }
+    }
 }
 
 impl Default for OutcomeRules {
@@ -181,6 +202,7 @@ impl Default for OutcomeRules {
             success_distance: 5.0,
             horizon: 1000,
             max_agent_steps: 1000,
+            end_at_horizon: false,
         }
     }
 }
@@ -243,7 +265,9 @@ pub fn detect_outcome(rules: &OutcomeRules, inputs: &OutcomeInputs<'_>) -> Optio
         Some(Outcome::TollViolation)
     } else if is_crash(inputs) {
         Some(Outcome::Crash)
-    } else if inputs.episode_step >= rules.horizon || inputs.agent_steps >= rules.max_agent_steps {
+    } else if inputs.episode_step >= rules.episode_cap()
+        || inputs.agent_steps >= rules.max_agent_steps
+    {
         Some(Outcome::Horizon)
     } else {
         None
@@ -403,9 +427,18 @@ mod tests {
             left: &l,
             right: &r,
         };
-        let rules = OutcomeRules::default();
+        let mut rules = OutcomeRules::default();
         let body = car(50.0, 0.0);
         let mut i = base(&body, road);
+        // The reference: an agent alive at the horizon drives on (up to its own limit),
+        // and the episode is cut at 5 horizons.
+        i.episode_step = 1000;
+        i.agent_steps = 400;
+        assert_eq!(detect_outcome(&rules, &i), None);
+        i.episode_step = 5000;
+        assert_eq!(detect_outcome(&rules, &i), Some(Outcome::Horizon));
+        // The earlier rule: the horizon truncates everyone.
+        rules.end_at_horizon = true;
         i.episode_step = 1000;
         assert_eq!(detect_outcome(&rules, &i), Some(Outcome::Horizon));
         i.episode_step = 999;

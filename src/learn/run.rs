@@ -122,6 +122,15 @@ pub struct EnvSettings {
     /// only). Left out of `config.toml` when empty.
     #[serde(skip_serializing_if = "RewardOverrides::is_empty")]
     pub reward: RewardOverrides,
+    /// Lidar scans per observation (1, the reference, to 8: the current one and the
+    /// previous steps'; SUMO nets only). Left out of `config.toml` when unset.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lidar_frames: Option<usize>,
+    /// Truncate every agent still driving at the horizon (the rule of every run before
+    /// 2026-12-22); by default the agents on the road at the horizon drive on until they
+    /// finish, as in the reference. Left out of `config.toml` when false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub end_at_horizon: bool,
 }
 
 /// A whole run config: `[run]`, `[env]` and `[learn]` (the learner's [`LearnConfig`]).
@@ -250,6 +259,8 @@ impl RunConfig {
             agents: self.env.agents,
             horizon: self.env.horizon,
             reward: self.env.reward,
+            lidar_frames: self.env.lidar_frames,
+            end_at_horizon: self.env.end_at_horizon,
             seed: self.learn.seed,
         }
     }

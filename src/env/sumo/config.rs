@@ -28,6 +28,9 @@ fn default_agent_steps() -> u64 {
 fn default_delay_done() -> u32 {
     25
 }
+fn default_lidar_frames() -> usize {
+    1
+}
 fn default_true() -> bool {
     true
 }
@@ -94,6 +97,12 @@ pub struct SumoEnvConfig {
     /// Per-agent step limit (a truncation).
     #[serde(default = "default_agent_steps")]
     pub max_agent_steps: u64,
+    /// Truncate every agent still driving at the horizon (the rule before 2026-12-22). By
+    /// default, as in the reference (MetaDrive's multi-agent envs), respawns stop at the
+    /// horizon and the agents on the road drive on until they finish or reach
+    /// `max_agent_steps` (the episode is cut at 5 horizons).
+    #[serde(default)]
+    pub end_at_horizon: bool,
     /// Steps a crashed / out-of-road agent stands still before it is removed.
     #[serde(default = "default_delay_done")]
     pub delay_done_steps: u32,
@@ -106,6 +115,12 @@ pub struct SumoEnvConfig {
     /// Changes to the scenario's reward (none: the reference's).
     #[serde(default)]
     pub reward: RewardOverrides,
+    /// Lidar scans per observation: 1 (the reference) or up to 8, the current scan plus the
+    /// previous steps', appended at the end of the observation (a newborn's history repeats
+    /// its first scan). Beyond the reference: one scan cannot tell a standing car from one
+    /// coming at the ego.
+    #[serde(default = "default_lidar_frames")]
+    pub lidar_frames: usize,
 }
 
 impl Default for SumoEnvConfig {

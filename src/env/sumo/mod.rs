@@ -34,7 +34,10 @@ use crate::env::inspect::Perception;
 use crate::env::lidar::{Lidar, LidarScene, LineDetector};
 use crate::env::metrics::EpisodeMetrics;
 use crate::env::neighbourhood::{AgentPose, NeighbourFinder};
-use crate::env::observation::{EdgeSensing, LaneSensing, ObservationBuilder, ObservationInputs};
+use crate::env::observation::{
+    EdgeSensing, LaneSensing, ObservationBuilder, ObservationInputs, ObservationLayout,
+    ObservationScales, MAX_LIDAR_FRAMES,
+};
 use crate::env::outcome::{
     detect_outcome, is_success, DestinationStatus, OutcomeInputs, OutcomeRules, RoadBounds,
 };
@@ -157,6 +160,8 @@ pub struct SumoCore {
     timings: StepTimings,
     scratch_obs: Vec<f32>,
     scratch_lidar: Vec<f32>,
+    /// The previous lidar scans of the agent being observed (reused allocation).
+    scratch_history: Vec<f32>,
     scratch_side: Vec<f32>,
     scratch_lane: Vec<f32>,
 }
@@ -199,7 +204,17 @@ impl SumoCore {
         }
         let world = World::new(&scenario)?;
         let spawner = Spawner::new(&scenario)?;
-        let builder = ObservationBuilder::for_scenario(scenario.kind);
+        if !(1..=MAX_LIDAR_FRAMES).contains(&config.lidar_frames) {
+            return Err(EnvError::config(
+                "lidar_frames",
+                config.lidar_frames,
+                "must be 1 (the reference) to 8",
+            ));
+        }
+        let builder = ObservationBuilder::new(
+            ObservationLayout::for_scenario(scenario.kind).with_lidar_frames(config.lidar_frames),
+            ObservationScales::default(),
+        );
         let layout = *builder.layout();
         let lidar = Lidar::new(layout.lidar)?;
         let side = match layout.edge_sensing {
@@ -220,6 +235,7 @@ impl SumoCore {
         let rules = OutcomeRules {
             horizon: scenario.horizon as u64,
             max_agent_steps: config.max_agent_steps,
+            end_at_horizon: config.end_at_horizon,
             ..OutcomeRules::default()
         };
         let mut reward = RewardConfig::for_scenario(scenario.kind);
@@ -265,6 +281,7 @@ impl SumoCore {
         };
         Ok(SumoCore {
             scratch_lidar: vec![1.0; lidar.num_rays()],
+            scratch_history: Vec::new(),
             scratch_side: vec![1.0; side.as_ref().map_or(0, |d| d.num_rays())],
             scratch_lane: vec![1.0; lane_lines.as_ref().map_or(0, |d| d.num_rays())],
             scratch_obs: Vec::with_capacity(builder.size()),
@@ -1022,12 +1039,27 @@ impl SumoCore {
                 self.control.max_lateral_speed,
             );
             let toll = agent.toll.as_ref().map(|t| t.flags()).unwrap_or_default();
+            // The previous scans; a newborn's first observation repeats its first scan (it
+            // has seen nothing before; "nothing there" would read as cars that appeared).
+            let history_len = self.builder.layout().previous_lidar_values();
+            let mut previous = std::mem::take(&mut self.scratch_history);
+            previous.clear();
+            if history_len > 0 {
+                if agent.lidar_history.len() == history_len {
+                    previous.extend_from_slice(&agent.lidar_history);
+                } else {
+                    while previous.len() < history_len {
+                        previous.extend_from_slice(&self.scratch_lidar);
+                    }
+                }
+            }
             self.builder.compose_into(
                 &ObservationInputs {
                     ego: &ego,
                     frame: agent.body.frame(),
                     navigation: &plan.checkpoints[k..nav_end],
                     lidar: &self.scratch_lidar,
+                    previous_lidar: &previous,
                     side_detector: &self.scratch_side,
                     lane_line_detector: &self.scratch_lane,
                     toll,
@@ -1037,7 +1069,15 @@ impl SumoCore {
             observations.insert(id.clone(), self.scratch_obs.clone());
             if let Some(a) = self.active.get_mut(id) {
                 a.last_observation.clone_from(&self.scratch_obs);
+                if history_len > 0 {
+                    // Shift: this step's scan first, the oldest one dropped.
+                    a.lidar_history.clear();
+                    a.lidar_history.extend_from_slice(&self.scratch_lidar);
+                    a.lidar_history
+                        .extend_from_slice(&previous[..history_len - self.scratch_lidar.len()]);
+                }
             }
+            self.scratch_history = previous;
             let mut info = AgentInfo::default();
             match poses.iter().position(|p| p.id == *id) {
                 Some(i) => self.finder.neighbours_of(&poses, i, &mut info.neighbours),
