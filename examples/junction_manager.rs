@@ -4,7 +4,9 @@
 //! junction is empty. Cars cruise at `V` m/s, stop at the stop line without the token, and
 //! follow the car ahead with the `yield` baseline's lidar rule outside the junction. Metrics are the
 //! environment's own (10 episodes, seeds 1000000-1000009, the scenario's 30 agents):
-//! `cargo run --release --example junction_manager -- [V] [GREEN] [EPISODES]`.
+//! `cargo run --release --example junction_manager -- [V] [GREEN] [EPISODES]`; with
+//! `JM_CRASHES=1` every crash is printed to stderr with the lanes of the car and of its nearest
+//! neighbour the step before.
 use std::collections::{BTreeMap, HashMap};
 
 use traco_sumo::env::api::{Action, AgentId, ParallelEnv};
@@ -16,6 +18,29 @@ const ARMS: [&str; 4] = ["e_in", "n_in", "w_in", "s_in"];
 const APPROACH: f64 = 60.0;
 /// Comfortable braking for the stop line, m/s².
 const BRAKE: f64 = 3.0;
+
+/// Each car that crashed in the step, its lane and its nearest neighbour's, the step before.
+fn print_crashes(
+    infos: &BTreeMap<AgentId, traco_sumo::env::api::AgentInfo>,
+    before: &[(AgentId, String, f64, f64)],
+) {
+    for (id, info) in infos {
+        if info.outcome != Some(traco_sumo::env::api::Outcome::Crash) {
+            continue;
+        }
+        let Some((_, lane, x, y)) = before.iter().find(|b| b.0 == *id) else {
+            continue;
+        };
+        let nearest = before
+            .iter()
+            .filter(|b| b.0 != *id)
+            .map(|b| ((b.2 - x).hypot(b.3 - y), &b.0, &b.1))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((d, other, other_lane)) = nearest {
+            eprintln!("crash {} on {lane}: nearest {} on {other_lane}, {d:.1} m", id.0, other.0);
+        }
+    }
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -107,7 +132,18 @@ fn main() {
                     (id.clone(), [act, 0.0])
                 })
                 .collect();
+            let before: Vec<(AgentId, String, f64, f64)> = agents
+                .iter()
+                .map(|id| {
+                    let a = core.agent(id).unwrap();
+                    let c = a.body.center();
+                    (id.clone(), a.lane_id.clone(), c.x, c.y)
+                })
+                .collect();
             let step = env.step(&actions).unwrap();
+            if std::env::var("JM_CRASHES").is_ok() {
+                print_crashes(&step.infos, &before);
+            }
             for (id, o) in step.observations {
                 obs.insert(id, o);
             }
