@@ -37,7 +37,10 @@ fn print_crashes(
             .map(|b| ((b.2 - x).hypot(b.3 - y), &b.0, &b.1))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         if let Some((d, other, other_lane)) = nearest {
-            eprintln!("crash {} on {lane}: nearest {} on {other_lane}, {d:.1} m", id.0, other.0);
+            eprintln!(
+                "crash {} on {lane}: nearest {} on {other_lane}, {d:.1} m",
+                id.0, other.0
+            );
         }
     }
 }
