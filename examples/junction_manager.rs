@@ -3,8 +3,9 @@
 //! arms with a car waiting, at most `GREEN` steps each); the next arm waits until the
 //! junction is empty. Cars cruise at `V` m/s, stop at the stop line without the token, and
 //! follow the car ahead with the `yield` baseline's lidar rule outside the junction. Metrics are the
-//! environment's own (10 episodes, seeds 1000000-1000009, the scenario's 30 agents):
-//! `cargo run --release --example junction_manager -- [V] [GREEN] [EPISODES]`; with
+//! environment's own (10 episodes, seeds 1000000-1000009, the scenario's 30 agents unless
+//! AGENTS says otherwise):
+//! `cargo run --release --example junction_manager -- [V] [GREEN] [EPISODES] [AGENTS]`; with
 //! `JM_CRASHES=1` every crash is printed to stderr with the lanes of the car and of its nearest
 //! neighbour the step before.
 use std::collections::{BTreeMap, HashMap};
@@ -50,9 +51,11 @@ fn main() {
     let v: f64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(10.0);
     let green: u64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(60);
     let episodes: u64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(10);
+    let agents: Option<usize> = args.get(4).map(|s| s.parse().unwrap());
     let mut config = SumoEnvConfig::for_net("sumo_nets/intersection.net.xml");
     // JM_END_AT_HORIZON=1: the rule before 2026-12-22 (everyone truncated at the horizon).
     config.end_at_horizon = std::env::var("JM_END_AT_HORIZON").is_ok();
+    config.num_agents = agents;
     let mut env = SumoEnv::new(config).unwrap();
     let gauge = env.core().driver_gauge();
     let mut all = Vec::new();
