@@ -3,7 +3,7 @@
 //! until the docs say the new name.
 //!
 //! Commands are taken from code blocks (fenced, or indented by four spaces) and from inline
-//! code spans that start with `traco-sumo `; `cargo run --release -- ARGS` counts as
+//! code spans that start with `traco-sumo `; `cargo run --release -- ARGS` (not `--example`) counts as
 //! `traco-sumo ARGS`. A `# comment`, a pipe and a redirection end a command. A command with
 //! `...` in it is elided, and a bare subcommand in prose only names it: for both only the
 //! subcommand's `--help` is checked.
@@ -55,7 +55,8 @@ fn commands_in_line(line: &str) -> Vec<Vec<String>> {
             .position(|t| *t == "traco-sumo" || t.ends_with("/traco-sumo"))
         {
             Some(i + 1)
-        } else if segment.starts_with(&["cargo", "run"]) {
+        } else if segment.starts_with(&["cargo", "run"]) && !segment.contains(&"--example") {
+            // `cargo run --example NAME -- ARGS` runs a diagnostic program, not this CLI.
             segment.iter().position(|t| *t == "--").map(|i| i + 1)
         } else {
             None
@@ -231,6 +232,7 @@ xvfb-run -a traco-sumo replay --run r --record f
 ```
 
     cargo run --release -- bench traci --repeats 5
+    cargo run --release --example junction_manager -- 10 60 10
     zcat a.gz | ./target/release/traco-sumo fcd-summary - --out b > c.csv
     traco-sumo train --net x \\
         --steps 5
@@ -248,9 +250,9 @@ Inline `traco-sumo nets list` and `traco-sumo ...` and `cargo build`.
             "t.md:2 train --net tollgate",
             "t.md:3 replay --run r --record f",
             "t.md:6 bench traci --repeats 5",
-            "t.md:7 fcd-summary - --out b",
-            "t.md:8 train --net x --steps 5",
-            "t.md:11 nets list",
+            "t.md:8 fcd-summary - --out b",
+            "t.md:9 train --net x --steps 5",
+            "t.md:12 nets list",
         ]
     );
     assert_eq!(
