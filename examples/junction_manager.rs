@@ -8,7 +8,7 @@
 //! `cargo run --release --example junction_manager -- [V] [GREEN] [EPISODES] [AGENTS]`; with
 //! `JM_CRASHES=1` every crash is printed to stderr with the lanes of the car and of its nearest
 //! neighbour the step before.
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 use traco_sumo::env::api::{Action, AgentId, ParallelEnv};
 use traco_sumo::env::metrics::EpisodeMetrics;
@@ -61,8 +61,6 @@ fn main() {
     let mut all = Vec::new();
     for ep in 0..episodes {
         let (mut obs, _) = env.reset(1_000_000 + ep).unwrap();
-        // The arm each agent came from (kept while it is inside the junction).
-        let mut origin: HashMap<AgentId, usize> = HashMap::new();
         let mut token: Option<usize> = None;
         let mut since = 0u64;
         let mut committed: Vec<AgentId> = Vec::new();
@@ -78,7 +76,6 @@ fn main() {
             for id in &agents {
                 let a = core.agent(id).unwrap();
                 if let Some(k) = ARMS.iter().position(|r| *r == a.road_id) {
-                    origin.insert(id.clone(), k);
                     if APPROACH - a.lane_pos < 20.0 {
                         waiting[k] = true;
                     }

@@ -150,8 +150,9 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
     progress.finish();
     session.plot()?;
     let last = session.rows().last().cloned().unwrap_or_default();
-    let success = match last_episodes_success(session.rows()) {
-        Some(r) => format!("{r:.3}"),
+    // The last iteration that ended an episode: one that ended none logs 0.
+    let success = match ProgressRow::with_ended_episodes(session.rows()).last() {
+        Some(r) => format!("{:.3}", r.success_rate),
         None => "-".to_string(),
     };
     println!(
@@ -162,21 +163,6 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         last.episodes,
     );
     Ok(())
-}
-
-/// The success rate of the last iteration in which an episode ended: a row in which none
-/// did logs 0, which is not a measurement (with 500-step batches and 1000-step episodes
-/// every other row).
-fn last_episodes_success(rows: &[ProgressRow]) -> Option<f64> {
-    let mut seen = 0;
-    let mut last = None;
-    for row in rows {
-        if row.episodes > seen {
-            last = Some(row.success_rate);
-            seen = row.episodes;
-        }
-    }
-    last
 }
 
 fn start(args: &TrainArgs) -> anyhow::Result<TrainSession<factory::AnyEnv>> {
@@ -331,28 +317,5 @@ impl Progress {
         if let Some(bar) = &self.bar {
             bar.finish();
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_summary_success_skips_rows_without_an_ended_episode() {
-        let row = |episodes, success_rate| ProgressRow {
-            episodes,
-            success_rate,
-            ..ProgressRow::default()
-        };
-        assert_eq!(last_episodes_success(&[row(0, 0.0)]), None);
-        let rows = [
-            row(0, 0.0),
-            row(1, 0.25),
-            row(1, 0.0),
-            row(2, 0.5),
-            row(2, 0.0),
-        ];
-        assert_eq!(last_episodes_success(&rows), Some(0.5));
     }
 }

@@ -70,6 +70,18 @@ pub struct ProgressRow {
 }
 
 impl ProgressRow {
+    /// The rows in which an episode ended (the `episodes` count grew), in order: the only
+    /// rows whose success rate, safety and efficiency measure something; the others log 0.
+    pub fn with_ended_episodes(rows: &[ProgressRow]) -> impl Iterator<Item = &ProgressRow> {
+        rows.iter()
+            .scan(0, |seen, row| {
+                let ended = row.episodes > *seen;
+                *seen = (*seen).max(row.episodes);
+                Some((ended, row))
+            })
+            .filter_map(|(ended, row)| ended.then_some(row))
+    }
+
     /// The CSV header, matching [`ProgressRow::csv_line`].
     pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,kl,kl_coeff,explained_variance,steps_per_second,team_explained_variance,q_explained_variance,team_advantage_scale,team_advantage_corr";
 
@@ -113,6 +125,33 @@ impl ProgressRow {
 mod tests {
     use super::*;
     use crate::env::api::Outcome;
+
+    #[test]
+    fn the_summary_success_skips_rows_without_an_ended_episode() {
+        let row = |episodes, success_rate| ProgressRow {
+            episodes,
+            success_rate,
+            ..ProgressRow::default()
+        };
+        let last = |rows: &[ProgressRow]| {
+            ProgressRow::with_ended_episodes(rows)
+                .last()
+                .map(|r| r.success_rate)
+        };
+        assert_eq!(last(&[row(0, 0.0)]), None);
+        let rows = [
+            row(0, 0.0),
+            row(1, 0.25),
+            row(1, 0.0),
+            row(2, 0.5),
+            row(2, 0.0),
+        ];
+        assert_eq!(last(&rows), Some(0.5));
+        let ended: Vec<u64> = ProgressRow::with_ended_episodes(&rows)
+            .map(|r| r.episodes)
+            .collect();
+        assert_eq!(ended, [1, 2]);
+    }
 
     #[test]
     fn metrics_follow_the_definitions() {

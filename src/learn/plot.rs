@@ -120,11 +120,8 @@ where
 pub fn learning_curve(path: &Path, title: &str, rows: &[ProgressRow]) -> Result<(), RunError> {
     // Success is a mean over the episodes that finished in an iteration: iterations
     // where none finished have no value (the row holds 0) and are left out.
-    let success: Vec<(f64, f64)> = rows
-        .iter()
-        .enumerate()
-        .filter(|(i, r)| r.episodes > if *i == 0 { 0 } else { rows[i - 1].episodes })
-        .map(|(_, r)| (r.env_steps as f64, r.success_rate))
+    let success: Vec<(f64, f64)> = ProgressRow::with_ended_episodes(rows)
+        .map(|r| (r.env_steps as f64, r.success_rate))
         .collect();
     let reward: Vec<(f64, f64)> = rows
         .iter()

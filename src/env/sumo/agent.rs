@@ -50,9 +50,6 @@ pub struct Agent {
     /// The parking space its destination edge enters (held while the agent is active).
     pub destination_space: Option<String>,
     pub last_observation: Vec<f32>,
-    /// The previous steps' lidar scans, newest first (empty until the first observation,
-    /// and always without `lidar_frames`).
-    pub lidar_history: Vec<f32>,
 }
 
 impl Agent {
@@ -90,7 +87,6 @@ impl Agent {
             start_space: spaces.0,
             destination_space: spaces.1,
             last_observation: Vec::new(),
-            lidar_history: Vec::new(),
         }
     }
 

@@ -1039,14 +1039,21 @@ impl SumoCore {
                 self.control.max_lateral_speed,
             );
             let toll = agent.toll.as_ref().map(|t| t.flags()).unwrap_or_default();
-            // The previous scans; a newborn's first observation repeats its first scan (it
-            // has seen nothing before; "nothing there" would read as cars that appeared).
-            let history_len = self.builder.layout().previous_lidar_values();
+            // The previous scans come from the agent's last observation: its scan, then its
+            // own history less the oldest scan. A newborn's first observation repeats its
+            // first scan (it has seen nothing before; "nothing there" would read as cars
+            // that appeared).
+            let layout = self.builder.layout();
+            let history_len = layout.previous_lidar_values();
             let mut previous = std::mem::take(&mut self.scratch_history);
             previous.clear();
             if history_len > 0 {
-                if agent.lidar_history.len() == history_len {
-                    previous.extend_from_slice(&agent.lidar_history);
+                let last = &agent.last_observation;
+                if last.len() == layout.size() {
+                    let (scan, rays) = (layout.lidar_start(), layout.lidar.num_rays);
+                    let tail = layout.size() - history_len;
+                    previous.extend_from_slice(&last[scan..scan + rays]);
+                    previous.extend_from_slice(&last[tail..tail + history_len - rays]);
                 } else {
                     while previous.len() < history_len {
                         previous.extend_from_slice(&self.scratch_lidar);
@@ -1069,13 +1076,6 @@ impl SumoCore {
             observations.insert(id.clone(), self.scratch_obs.clone());
             if let Some(a) = self.active.get_mut(id) {
                 a.last_observation.clone_from(&self.scratch_obs);
-                if history_len > 0 {
-                    // Shift: this step's scan first, the oldest one dropped.
-                    a.lidar_history.clear();
-                    a.lidar_history.extend_from_slice(&self.scratch_lidar);
-                    a.lidar_history
-                        .extend_from_slice(&previous[..history_len - self.scratch_lidar.len()]);
-                }
             }
             self.scratch_history = previous;
             let mut info = AgentInfo::default();
