@@ -136,6 +136,9 @@ plot_every = 100
 [overrides.env]
 agents = 4
 horizon = 30
+# 40 training steps must end an episode (the report draws learning curves from ended
+# episodes): the episode ends at the short horizon, as in the other tiny test configs.
+end_at_horizon = true
 
 [overrides.learn.ppo]
 train_batch = 48
