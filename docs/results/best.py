@@ -8,7 +8,7 @@ rows=list(csv.DictReader(open(run+'/progress.csv')))
 eps=[]; before=0
 for r in rows:
     e=int(r['episodes']); k=max(0,e-before); before=max(before,e)
-    eps += [(int(r['iteration']), float(r['success_rate']))]*k
+    eps += [(int(r['iteration']), float(r['success_rate'] or 0))]*k
 w=min(5,len(eps)); best=None
 for end in range(w,len(eps)+1):
     m=sum(x[1] for x in eps[end-w:end])/w

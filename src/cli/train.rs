@@ -150,9 +150,12 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
     progress.finish();
     session.plot()?;
     let last = session.rows().last().cloned().unwrap_or_default();
-    // The last iteration that ended an episode: one that ended none logs 0.
-    let success = match ProgressRow::with_ended_episodes(session.rows()).last() {
-        Some(r) => format!("{:.3}", r.success_rate),
+    // The last iteration that ended an episode: one that ended none has no value.
+    let success = match ProgressRow::with_ended_episodes(session.rows())
+        .last()
+        .and_then(|r| r.success_rate)
+    {
+        Some(s) => format!("{s:.3}"),
         None => "-".to_string(),
     };
     println!(
@@ -282,7 +285,7 @@ impl Progress {
         let rate = (row.env_steps.saturating_sub(self.start_steps)) as f64
             / self.start.elapsed().as_secs_f64().max(1e-9);
         if row.episodes > self.episodes_seen {
-            self.recent_success = Some(row.success_rate);
+            self.recent_success = row.success_rate;
             self.episodes_seen = row.episodes;
         }
         let success = match self.recent_success {

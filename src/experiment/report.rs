@@ -532,6 +532,12 @@ pub fn render(
                 None,
             )?;
             let _ = writeln!(md, "![learning curves on {scenario}]({})\n", link(&file));
+        } else if groups.iter().any(|g| g.baseline.is_none()) {
+            // Say why the figure is missing: runs shorter than their first episode.
+            let _ = writeln!(
+                md,
+                "No learning curve on {scenario}: no training episode ended in these runs' logs.\n"
+            );
         }
     }
 

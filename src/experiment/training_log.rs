@@ -28,7 +28,8 @@ pub struct LogRow {
     pub env_steps: u64,
     /// Episodes finished so far (cumulative).
     pub episodes: u64,
-    /// Mean success of the episodes that ended in this iteration (0 if none did).
+    /// Mean success of the episodes that ended in this iteration (0 if none did: the
+    /// cell is empty, or 0 in older files; only rows whose `episodes` grew are read).
     pub success_rate: f64,
     pub safety: f64,
     pub efficiency: f64,
@@ -79,14 +80,19 @@ impl TrainingLog {
             let f: Vec<&str> = line.trim().split(',').collect();
             let u = |i: usize| f.get(i).and_then(|v| v.trim().parse::<u64>().ok());
             let x = |i: usize| f.get(i).and_then(|v| v.trim().parse::<f64>().ok());
+            // An episode mean's cell is empty in an iteration in which no episode ended.
+            let episode_mean = |i: usize| match f.get(i).map(|v| v.trim()) {
+                Some("") => Some(0.0),
+                _ => x(i),
+            };
             let row = (|| {
                 Some(LogRow {
                     iteration: u(it)?,
                     env_steps: u(steps)?,
                     episodes: u(eps)?,
-                    success_rate: x(succ)?,
-                    safety: safety.and_then(x).unwrap_or(0.0),
-                    efficiency: eff.and_then(x).unwrap_or(0.0),
+                    success_rate: episode_mean(succ)?,
+                    safety: safety.and_then(episode_mean).unwrap_or(0.0),
+                    efficiency: eff.and_then(episode_mean).unwrap_or(0.0),
                     steps_per_second: sps.and_then(x),
                 })
             })();
@@ -191,6 +197,10 @@ mod tests {
         // A last line cut short by a kill is not a row, and not an error.
         let l = TrainingLog::parse(&format!("{text}0.1,0.2,"), Path::new("p.csv")).unwrap();
         assert_eq!(l.rows.len(), 2);
+        // An iteration that ended no episode has an empty success cell.
+        let l = TrainingLog::parse(&format!("{text}0.3,,1,3,102,125
+"), Path::new("p.csv"));
+        assert_eq!(l.unwrap().rows[2].success_rate, 0.0);
     }
 
     #[test]

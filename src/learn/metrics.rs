@@ -45,10 +45,11 @@ pub struct ProgressRow {
     pub agent_steps: u64,
     /// Episodes finished so far.
     pub episodes: u64,
-    /// Means over the episodes that finished during this iteration (NaN-free: 0 if none).
-    pub success_rate: f64,
-    pub safety: f64,
-    pub efficiency: f64,
+    /// Means over the episodes that finished during this iteration; `None` (an empty
+    /// cell in `progress.csv`) when none did: a 0 there would read as a failed episode.
+    pub success_rate: Option<f64>,
+    pub safety: Option<f64>,
+    pub efficiency: Option<f64>,
     /// Mean reward per agent-step in this iteration's rollout.
     pub mean_reward: f64,
     pub policy_loss: f64,
@@ -71,7 +72,9 @@ pub struct ProgressRow {
 
 impl ProgressRow {
     /// The rows in which an episode ended (the `episodes` count grew), in order: the only
-    /// rows whose success rate, safety and efficiency measure something; the others log 0.
+    /// rows whose success rate, safety and efficiency measure something. The others leave
+    /// those cells empty; older files logged 0 there, so the rule is the episode count,
+    /// which reads both.
     pub fn with_ended_episodes(rows: &[ProgressRow]) -> impl Iterator<Item = &ProgressRow> {
         rows.iter()
             .scan(0, |seen, row| {
@@ -94,14 +97,14 @@ impl ProgressRow {
         let cell = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6}"));
         let t = &self.team;
         format!(
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2},{},{},{},{}",
+            "{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2},{},{},{},{}",
             self.iteration,
             self.env_steps,
             self.agent_steps,
             self.episodes,
-            self.success_rate,
-            self.safety,
-            self.efficiency,
+            cell(self.success_rate),
+            cell(self.safety),
+            cell(self.efficiency),
             self.mean_reward,
             self.policy_loss,
             self.value_loss,
@@ -136,21 +139,25 @@ mod tests {
         let last = |rows: &[ProgressRow]| {
             ProgressRow::with_ended_episodes(rows)
                 .last()
-                .map(|r| r.success_rate)
+                .and_then(|r| r.success_rate)
         };
-        assert_eq!(last(&[row(0, 0.0)]), None);
-        let rows = [
-            row(0, 0.0),
-            row(1, 0.25),
-            row(1, 0.0),
-            row(2, 0.5),
-            row(2, 0.0),
-        ];
-        assert_eq!(last(&rows), Some(0.5));
-        let ended: Vec<u64> = ProgressRow::with_ended_episodes(&rows)
-            .map(|r| r.episodes)
-            .collect();
-        assert_eq!(ended, [1, 2]);
+        assert_eq!(last(&[row(0, None)]), None);
+        // Rows as `train` writes them now (no value without an ended episode) and as older
+        // files hold them (0 there): the same rows count.
+        for idle in [None, Some(0.0)] {
+            let rows = [
+                row(0, idle),
+                row(1, Some(0.25)),
+                row(1, idle),
+                row(2, Some(0.5)),
+                row(2, idle),
+            ];
+            assert_eq!(last(&rows), Some(0.5));
+            let ended: Vec<u64> = ProgressRow::with_ended_episodes(&rows)
+                .map(|r| r.episodes)
+                .collect();
+            assert_eq!(ended, [1, 2]);
+        }
     }
 
     #[test]

@@ -119,9 +119,9 @@ where
 /// mean reward per agent-step (bottom) against environment steps.
 pub fn learning_curve(path: &Path, title: &str, rows: &[ProgressRow]) -> Result<(), RunError> {
     // Success is a mean over the episodes that finished in an iteration: iterations
-    // where none finished have no value (the row holds 0) and are left out.
+    // where none finished have no value and are left out.
     let success: Vec<(f64, f64)> = ProgressRow::with_ended_episodes(rows)
-        .map(|r| (r.env_steps as f64, r.success_rate))
+        .filter_map(|r| Some((r.env_steps as f64, r.success_rate?)))
         .collect();
     let reward: Vec<(f64, f64)> = rows
         .iter()

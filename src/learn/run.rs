@@ -476,7 +476,8 @@ pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
     }
     let u = |i: usize| f[i].parse::<u64>().ok();
     let x = |i: usize| f[i].parse::<f64>().ok();
-    // A team cell: absent (an older row) or empty is None, anything else must parse.
+    // An optional cell (the episode means, the team columns): absent (an older row) or
+    // empty is None, anything else must parse.
     let t = |i: usize| -> Option<Option<f64>> {
         match f.get(i) {
             None | Some(&"") => Some(None),
@@ -488,9 +489,9 @@ pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
         env_steps: u(1)?,
         agent_steps: u(2)?,
         episodes: u(3)?,
-        success_rate: x(4)?,
-        safety: x(5)?,
-        efficiency: x(6)?,
+        success_rate: t(4)?,
+        safety: t(5)?,
+        efficiency: t(6)?,
         mean_reward: x(7)?,
         policy_loss: x(8)?,
         value_loss: x(9)?,
@@ -760,13 +761,17 @@ mod tests {
         let row = ProgressRow {
             iteration: 3,
             env_steps: 300,
-            success_rate: 0.25,
+            success_rate: Some(0.25),
             ..Default::default()
         };
         let back = parse_progress_line(&row.csv_line()).unwrap();
         assert_eq!(back.iteration, 3);
         assert_eq!(back.env_steps, 300);
-        assert_eq!(back.success_rate, 0.25);
+        assert_eq!(back.success_rate, Some(0.25));
+        // No episode ended: empty cells, not a 0 that reads as a failed episode.
+        let idle = ProgressRow::default();
+        assert!(idle.csv_line().starts_with("0,0,0,0,,,,"), "{}", idle.csv_line());
+        assert_eq!(parse_progress_line(&idle.csv_line()), Some(idle));
         assert_eq!(back.team, crate::learn::TeamStats::default());
         let team = crate::learn::TeamStats {
             team_explained_variance: Some(0.5),

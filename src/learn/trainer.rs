@@ -447,6 +447,7 @@ impl<E: ParallelEnv + Send> Trainer<E> {
         self.timings.agent_steps += rollout.agent_steps() as u64;
         self.iteration += 1;
         let summary = MetricsSummary::of(&episodes);
+        let ended = !episodes.is_empty();
         let c = self.counters();
         let agent_steps = rollout.agent_steps().max(1);
         Ok(ProgressRow {
@@ -454,9 +455,9 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             env_steps: c.env_steps,
             agent_steps: c.agent_steps,
             episodes: c.episodes_finished,
-            success_rate: summary.success_rate,
-            safety: summary.safety,
-            efficiency: summary.efficiency,
+            success_rate: ended.then_some(summary.success_rate),
+            safety: ended.then_some(summary.safety),
+            efficiency: ended.then_some(summary.efficiency),
             mean_reward: rollout.steps().map(|s| s.reward as f64).sum::<f64>() / agent_steps as f64,
             policy_loss: stats.policy_loss,
             value_loss: stats.value_loss,
