@@ -170,20 +170,24 @@ fn the_report_aggregates_seeds_picks_best_checkpoints_and_renders_the_paper_tabl
         "report without checkpoints"
     );
 
-    // Runs shorter than their first episode (as `train` logs them: empty episode means):
-    // no curve, and the report says why.
+    // Finished runs (60 of 60 env steps) shorter than their first episode, as `train` logs
+    // them (empty episode means): no curve, and the report says why.
     let idle = "iteration,env_steps,episodes,success_rate,safety,efficiency,steps_per_second\n\
-                1,10,0,,,,100\n2,20,0,,,,100\n";
+                1,30,0,,,,100\n2,60,0,,,,100\n";
     for (variant, seed, _, _) in values {
         let run = exp.join(format!("runs/intersection-{variant}-s{seed}"));
         std::fs::write(run.join("progress.csv"), idle).unwrap();
     }
     let r5 = tmp.path().join("r5");
-    let md = std::fs::read_to_string(write_report(&plan, &r5, FigureCheckpoint::Last).unwrap())
-        .unwrap();
+    let md =
+        std::fs::read_to_string(write_report(&plan, &r5, FigureCheckpoint::Last).unwrap()).unwrap();
     assert!(
         md.contains("No learning curve on intersection: no training episode ended"),
         "{md}"
     );
     assert!(!r5.join("learning-intersection.png").exists());
+    assert!(
+        !md.contains("env steps)"),
+        "the runs count as finished:\n{md}"
+    );
 }

@@ -8,9 +8,9 @@ use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use traco_sumo::env::factory::{self, build_envs};
-use traco_sumo::learn::metrics::ProgressRow;
+use traco_sumo::learn::metrics::{ProgressRow, TeamCriticWatch};
 use traco_sumo::learn::run::{RunConfig, RunDir, TrainSession};
-use traco_sumo::learn::AlgorithmName;
+use traco_sumo::learn::{AlgorithmName, LearnConfig};
 
 use super::net_arg;
 
@@ -141,11 +141,17 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         session.env_steps(),
         session.episodes(),
     );
+    let mut team_watch = team_critic_watch(&session.config.learn);
     while !session.finished() {
         let row = session
             .iterate()
             .with_context(|| format!("training run {}", root.display()))?;
         progress.update(&row);
+        if let Some((watch, hint)) = &mut team_watch {
+            if let Some(warning) = watch.observe(&row) {
+                progress.note(&format!("warning: {warning}{hint}"));
+            }
+        }
     }
     progress.finish();
     session.plot()?;
@@ -166,6 +172,20 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         last.episodes,
     );
     Ok(())
+}
+
+/// A watch on the team critic for the learners whose advantage uses it (TraCo's A^D, CoPO's
+/// neighbourhood advantage), with what to try when it fits nothing.
+fn team_critic_watch(learn: &LearnConfig) -> Option<(TeamCriticWatch, &'static str)> {
+    let hint = match learn.algorithm {
+        AlgorithmName::Traco if !learn.traco.team_value_norm => {
+            "; `[learn.traco] team_value_norm = true` standardises its targets \
+             (docs/learners.md, \"team critic's target scale\")"
+        }
+        AlgorithmName::Traco | AlgorithmName::Copo => "",
+        _ => return None,
+    };
+    Some((TeamCriticWatch::default(), hint))
 }
 
 fn start(args: &TrainArgs) -> anyhow::Result<TrainSession<factory::AnyEnv>> {
@@ -250,7 +270,7 @@ pub struct Progress {
     start_steps: u64,
     last_line: Option<Instant>,
     /// The success rate of the latest iteration in which episodes ended, and the episode
-    /// count then: most iterations end no episode, and their row's 0 would mislead.
+    /// count then: most iterations end no episode, and their rows have no value.
     recent_success: Option<f64>,
     episodes_seen: u64,
 }
@@ -313,6 +333,14 @@ impl Progress {
                     self.last_line = Some(Instant::now());
                 }
             }
+        }
+    }
+
+    /// A line said beside the bar (above it on a terminal).
+    pub fn note(&self, line: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(line),
+            None => eprintln!("{line}"),
         }
     }
 

@@ -532,8 +532,13 @@ pub fn render(
                 None,
             )?;
             let _ = writeln!(md, "![learning curves on {scenario}]({})\n", link(&file));
-        } else if groups.iter().any(|g| g.baseline.is_none()) {
-            // Say why the figure is missing: runs shorter than their first episode.
+        } else if groups
+            .iter()
+            .filter(|g| g.baseline.is_none())
+            .any(|g| g.cells.iter().any(|(_, d)| d.log.is_some()))
+        {
+            // Say why the figure is missing when finished runs' logs are there: runs shorter
+            // than their first episode (unfinished or missing runs are in the notes).
             let _ = writeln!(
                 md,
                 "No learning curve on {scenario}: no training episode ended in these runs' logs.\n"

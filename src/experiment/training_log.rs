@@ -74,7 +74,9 @@ impl TrainingLog {
         let cut_short = !text.ends_with('\n');
         let mut rows = Vec::new();
         for (n, line) in all.iter().enumerate() {
-            if line.trim().is_empty() {
+            // A last line without its newline was cut short by a kill: any prefix of a row
+            // (`..,235,` or `..,23` for 235 episodes) may parse, so it is never a row.
+            if line.trim().is_empty() || (cut_short && n + 1 == all.len()) {
                 continue;
             }
             let f: Vec<&str> = line.trim().split(',').collect();
@@ -98,7 +100,6 @@ impl TrainingLog {
             })();
             match row {
                 Some(r) => rows.push(r),
-                None if cut_short && n + 1 == all.len() => {}
                 None => return Err(fail(format!("line {} is not a progress row", n + 2))),
             }
         }
@@ -197,9 +198,19 @@ mod tests {
         // A last line cut short by a kill is not a row, and not an error.
         let l = TrainingLog::parse(&format!("{text}0.1,0.2,"), Path::new("p.csv")).unwrap();
         assert_eq!(l.rows.len(), 2);
+        // Also when the cut leaves something that parses as a row.
+        let torn = text
+            .lines()
+            .nth(2)
+            .unwrap()
+            .rsplit_once(',')
+            .unwrap()
+            .0
+            .to_string();
+        let l = TrainingLog::parse(&format!("{text}{torn}"), Path::new("p.csv")).unwrap();
+        assert_eq!(l.rows.len(), 2, "{torn}");
         // An iteration that ended no episode has an empty success cell.
-        let l = TrainingLog::parse(&format!("{text}0.3,,1,3,102,125
-"), Path::new("p.csv"));
+        let l = TrainingLog::parse(&format!("{text}0.3,,1,3,102,125\n"), Path::new("p.csv"));
         assert_eq!(l.unwrap().rows[2].success_rate, 0.0);
     }
 

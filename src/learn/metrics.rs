@@ -124,10 +124,64 @@ impl ProgressRow {
     }
 }
 
+/// Watches the team critic's fit in the progress rows (TraCo's V_tot; CoPO's
+/// neighbourhood critic): a critic whose explained variance stays at 0 outputs a constant,
+/// so the team terms built on it (A^D, eq. 12; CoPO's neighbourhood advantage) are noise,
+/// while success and reward look like any other run's. It happened unnoticed: TraCo with
+/// raw team targets at gamma 0.999 on the intersection fitted nothing (0.000) from 30k to
+/// 200k steps (docs/results.md). [`TeamCriticWatch::observe`] says so once per `train`
+/// process (a resumed run watches anew).
+#[derive(Debug, Default)]
+pub struct TeamCriticWatch {
+    /// Consecutive rows whose team explained variance was below [`Self::FLOOR`].
+    below: u64,
+    /// The run's first such row.
+    since_env_steps: u64,
+    warned: bool,
+}
+
+impl TeamCriticWatch {
+    /// An explained variance under this is a critic that fits nothing.
+    pub const FLOOR: f64 = 0.01;
+    /// Rows in a row below the floor before the watch speaks: at 500 env steps per
+    /// iteration 25k steps, longer than a critic that works takes to fit (a few
+    /// iterations; raw TraCo targets at gamma 0.99 took 40-80k steps and are warned about).
+    pub const ROWS: u64 = 50;
+
+    /// `Some(the warning)` the first time [`Self::ROWS`] consecutive rows have had a team
+    /// explained variance below [`Self::FLOOR`]; `None` otherwise (rows without a team
+    /// critic never count).
+    pub fn observe(&mut self, row: &ProgressRow) -> Option<String> {
+        match row.team.team_explained_variance {
+            Some(ev) if ev < Self::FLOOR => {
+                if self.below == 0 {
+                    self.since_env_steps = row.env_steps;
+                }
+                self.below += 1;
+            }
+            _ => self.below = 0,
+        }
+        if self.warned || self.below < Self::ROWS {
+            return None;
+        }
+        self.warned = true;
+        Some(format!(
+            "the team critic explains nothing of its returns (explained variance below {} in \
+             every one of the {} iterations since env step {}, column \
+             team_explained_variance of progress.csv): the team advantage built on it is noise \
+             while it lasts (a critic may still fit later)",
+            Self::FLOOR,
+            self.below,
+            self.since_env_steps
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::env::api::Outcome;
+    use crate::learn::TeamStats;
 
     #[test]
     fn the_summary_success_skips_rows_without_an_ended_episode() {
@@ -182,5 +236,37 @@ mod tests {
             ProgressRow::default().csv_line().split(',').count(),
             header_cols
         );
+    }
+
+    #[test]
+    fn the_team_critic_watch_speaks_once_after_a_run_of_flat_rows() {
+        let row = |env_steps, ev| ProgressRow {
+            env_steps,
+            team: TeamStats {
+                team_explained_variance: ev,
+                ..TeamStats::default()
+            },
+            ..ProgressRow::default()
+        };
+        let rows = TeamCriticWatch::ROWS;
+        // No team critic (IPPO, MFPO): never.
+        let mut w = TeamCriticWatch::default();
+        assert!((0..3 * rows).all(|i| w.observe(&row(i, None)).is_none()));
+        // A critic that fits now and then: a good row restarts the count.
+        let mut w = TeamCriticWatch::default();
+        for i in 0..3 * rows {
+            let ev = if i % rows == rows - 1 { 0.5 } else { 0.0 };
+            assert!(w.observe(&row(i, Some(ev))).is_none(), "row {i}");
+        }
+        // One that fits nothing: said at the ROWS-th flat row, with where it started, once.
+        let mut w = TeamCriticWatch::default();
+        assert!(w.observe(&row(0, Some(0.6))).is_none());
+        let said: Vec<(u64, String)> = (1..=3 * rows)
+            .filter_map(|i| w.observe(&row(i * 500, Some(-0.002))).map(|m| (i, m)))
+            .collect();
+        assert_eq!(said.len(), 1, "{said:?}");
+        assert_eq!(said[0].0, rows);
+        assert!(said[0].1.contains("since env step 500"), "{}", said[0].1);
+        assert!(!said[0].1.contains("  "), "one line: {}", said[0].1);
     }
 }

@@ -770,7 +770,11 @@ mod tests {
         assert_eq!(back.success_rate, Some(0.25));
         // No episode ended: empty cells, not a 0 that reads as a failed episode.
         let idle = ProgressRow::default();
-        assert!(idle.csv_line().starts_with("0,0,0,0,,,,"), "{}", idle.csv_line());
+        assert!(
+            idle.csv_line().starts_with("0,0,0,0,,,,"),
+            "{}",
+            idle.csv_line()
+        );
         assert_eq!(parse_progress_line(&idle.csv_line()), Some(idle));
         assert_eq!(back.team, crate::learn::TeamStats::default());
         let team = crate::learn::TeamStats {
