@@ -136,11 +136,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         session.env_steps(),
         session.config.run.steps
     );
-    let mut progress = Progress::new(
-        session.config.run.steps,
-        session.env_steps(),
-        session.episodes(),
-    );
+    let mut progress = Progress::new(session.config.run.steps, session.env_steps());
     let mut team_watch = team_critic_watch(&session.config.learn);
     while !session.finished() {
         let row = session
@@ -269,15 +265,14 @@ pub struct Progress {
     start: Instant,
     start_steps: u64,
     last_line: Option<Instant>,
-    /// The success rate of the latest iteration in which episodes ended, and the episode
-    /// count then: most iterations end no episode, and their rows have no value.
+    /// The success rate of the latest iteration in which episodes ended: most iterations
+    /// end no episode, and their rows have no value.
     recent_success: Option<f64>,
-    episodes_seen: u64,
 }
 
 impl Progress {
-    /// A bar up to `total` env steps, `done` of them (and `episodes` episodes) already run.
-    pub fn new(total: u64, done: u64, episodes: u64) -> Self {
+    /// A bar up to `total` env steps, `done` of them already run.
+    pub fn new(total: u64, done: u64) -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::new(total);
             bar.set_style(
@@ -297,17 +292,13 @@ impl Progress {
             start_steps: done,
             last_line: None,
             recent_success: None,
-            episodes_seen: episodes,
         }
     }
 
     pub fn update(&mut self, row: &ProgressRow) {
         let rate = (row.env_steps.saturating_sub(self.start_steps)) as f64
             / self.start.elapsed().as_secs_f64().max(1e-9);
-        if row.episodes > self.episodes_seen {
-            self.recent_success = row.success_rate;
-            self.episodes_seen = row.episodes;
-        }
+        self.recent_success = row.success_rate.or(self.recent_success);
         let success = match self.recent_success {
             Some(r) => format!("{r:.3}"),
             None => "-".to_string(),

@@ -699,11 +699,6 @@ impl<E: ParallelEnv + Send> TrainSession<E> {
         self.trainer.counters().env_steps
     }
 
-    /// Episodes finished (summed over the envs).
-    pub fn episodes(&self) -> u64 {
-        self.trainer.counters().episodes_finished
-    }
-
     /// Whether `run.steps` is reached.
     pub fn finished(&self) -> bool {
         self.env_steps() >= self.config.run.steps

@@ -447,7 +447,7 @@ impl<E: ParallelEnv + Send> Trainer<E> {
         self.timings.agent_steps += rollout.agent_steps() as u64;
         self.iteration += 1;
         let summary = MetricsSummary::of(&episodes);
-        let ended = !episodes.is_empty();
+        let ended = summary.episodes > 0;
         let c = self.counters();
         let agent_steps = rollout.agent_steps().max(1);
         Ok(ProgressRow {
