@@ -60,6 +60,7 @@ fn median(mut xs: Vec<f64>) -> f64 {
 
 fn main() {
     traco_sumo::learn::blas::reexec_with_fast_kernel();
+    traco_sumo::learn::malloc::retain_freed_memory();
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| a != "--bench")

@@ -34,6 +34,7 @@ pub mod copo;
 pub mod eval;
 pub mod gae;
 pub mod ippo;
+pub mod malloc;
 pub mod metrics;
 pub mod mfpo;
 pub mod nets;
