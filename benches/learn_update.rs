@@ -60,7 +60,8 @@ fn median(mut xs: Vec<f64>) -> f64 {
 
 fn main() {
     traco_sumo::learn::blas::reexec_with_fast_kernel();
-    traco_sumo::learn::malloc::retain_freed_memory();
+    // Only speed depends on it; glibc without the settings works as before.
+    let _ = traco_sumo::learn::malloc::retain_freed_memory();
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| a != "--bench")

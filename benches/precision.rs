@@ -87,7 +87,8 @@ fn cpu_flags() -> String {
 
 fn main() {
     traco_sumo::learn::blas::reexec_with_fast_kernel();
-    traco_sumo::learn::malloc::retain_freed_memory();
+    // Only speed depends on it; glibc without the settings works as before.
+    let _ = traco_sumo::learn::malloc::retain_freed_memory();
     let reps: usize = std::env::args()
         .skip(1)
         .find(|a| a != "--bench")

@@ -6,7 +6,8 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     // Before anything else: a restart must not run any of the program twice.
     traco_sumo::learn::blas::reexec_with_fast_kernel();
-    traco_sumo::learn::malloc::retain_freed_memory();
+    // Only speed depends on it; glibc without the settings works as before.
+    let _ = traco_sumo::learn::malloc::retain_freed_memory();
     tracing_subscriber::fmt()
         // Colour codes only for a terminal, never in a log file or a pipe.
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Prints a results table per scenario from the eval JSON files of run folders (nothing typed
 by hand): python3 docs/results/tables.py FOLDER [FOLDER ...]; or one row per
-'LABEL=GLOB' argument (mean ± std over the matching eval JSON files).
+'LABEL=GLOB' argument (mean ± std over the matching eval JSON files; GLOB may be several
+patterns joined by ';', e.g. seeds of one method evaluated in two folders).
 
 A run folder is FOLDER/<scenario>-<algo>-s<seed>/ with its eval-last-s1000000.json and at
 most one eval-iter-*.json (the checkpoint the training-log rule picked); baselines are
@@ -65,7 +66,7 @@ def rows_table(rows):
     print("|---|---|---|---|---|---|")
     for arg in rows:
         label, pattern = arg.split("=", 1)
-        files = sorted(glob.glob(pattern))
+        files = sorted({f for p in pattern.split(";") for f in glob.glob(p)})
         rs = [row_of(result(f)) for f in files]
         if not rs:
             print(f"| {label} | 0 | - | - | - | |")

@@ -33,8 +33,10 @@ pub struct Adam {
     first: Vec<Tensor>,
     second: Vec<Tensor>,
     /// Each network's (top-level path's) range in the flat order; the names are sorted,
-    /// so a network's variables are contiguous.
+    /// so a network's variables are contiguous (checked in [`Adam::new`]).
     groups: Vec<(String, std::ops::Range<i64>)>,
+    /// The index in `groups` of each variable.
+    group_of: Vec<usize>,
     steps: i64,
 }
 
@@ -48,9 +50,18 @@ impl Adam {
     ) -> Self {
         params.sort_by(|a, b| a.0.cmp(&b.0));
         let total: i64 = params.iter().map(|(_, t)| t.numel() as i64).sum();
-        let zeros = || Tensor::zeros(&[total], (Kind::Float, tch::Device::Cpu));
-        let (first_flat, second_flat) = (zeros(), zeros());
+        // The moments take the variables' kind and device (all alike in one VarStore).
+        let options = params
+            .first()
+            .map_or((Kind::Float, tch::Device::Cpu), |(_, t)| {
+                (t.kind(), t.device())
+            });
+        let (first_flat, second_flat) = (
+            Tensor::zeros(&[total], options),
+            Tensor::zeros(&[total], options),
+        );
         let mut groups: Vec<(String, std::ops::Range<i64>)> = Vec::new();
+        let mut group_of = Vec::with_capacity(params.len());
         let (mut first, mut second) = (Vec::new(), Vec::new());
         let mut offset = 0i64;
         for (name, t) in &params {
@@ -59,8 +70,18 @@ impl Adam {
             second.push(second_flat.narrow(0, offset, len).view(t.size().as_slice()));
             match groups.last_mut() {
                 Some((g, range)) if g == network_of(name) => range.end = offset + len,
-                _ => groups.push((network_of(name).to_string(), offset..offset + len)),
+                _ => {
+                    // A network split by the sort (a name such as `actor-x` between
+                    // `actor` and `actor.w`) would be clipped as two.
+                    debug_assert!(
+                        groups.iter().all(|(g, _)| g != network_of(name)),
+                        "network {} is not contiguous in the sorted names",
+                        network_of(name)
+                    );
+                    groups.push((network_of(name).to_string(), offset..offset + len));
+                }
             }
+            group_of.push(groups.len() - 1);
             offset += len;
         }
         Self {
@@ -74,6 +95,7 @@ impl Adam {
             first,
             second,
             groups,
+            group_of,
             params,
             steps: 0,
         }
@@ -99,6 +121,10 @@ impl Adam {
     /// One Adam step from the accumulated gradients; returns the global gradient norm
     /// before clipping. Variables without a gradient are left alone.
     pub fn step(&mut self) -> Result<f64, LearnError> {
+        if self.params.is_empty() {
+            self.steps += 1;
+            return Ok(0.0);
+        }
         let grads: Vec<Option<Tensor>> = self
             .params
             .iter()
@@ -107,7 +133,7 @@ impl Adam {
                 g.defined().then_some(g)
             })
             .collect();
-        if grads.iter().all(Option::is_some) && !grads.is_empty() {
+        if grads.iter().all(Option::is_some) {
             let flat = Tensor::cat(
                 &grads
                     .iter()
@@ -188,17 +214,8 @@ impl Adam {
     fn step_each(&mut self, grads: &[Option<Tensor>]) -> Result<f64, LearnError> {
         // Squared norm per network, read back once (a read per variable cost more than
         // the Adam math).
-        let mut offset = 0i64;
-        let mut group_of = Vec::with_capacity(grads.len());
         let mut group_sq: Vec<Option<Tensor>> = self.groups.iter().map(|_| None).collect();
-        for ((_, p), g) in self.params.iter().zip(grads) {
-            let k = self
-                .groups
-                .iter()
-                .position(|(_, r)| r.contains(&offset))
-                .unwrap_or(0);
-            group_of.push(k);
-            offset += p.numel() as i64;
+        for (g, &k) in grads.iter().zip(&self.group_of) {
             let Some(g) = g else { continue };
             let sq = g.square().sum(Kind::Double);
             group_sq[k] = Some(match group_sq[k].take() {
@@ -228,7 +245,7 @@ impl Adam {
                 .iter_mut()
                 .zip(grads)
                 .zip(self.first.iter_mut().zip(self.second.iter_mut()))
-                .zip(&group_of)
+                .zip(&self.group_of)
             {
                 let Some(g) = g else { continue };
                 let g = g * scales[*k];
@@ -328,68 +345,131 @@ mod tests {
         let _ = Device::Cpu;
     }
 
-    /// The flat step (every variable has a gradient) and the per-variable one (some do
-    /// not) move the same variables identically, clip included; a variable without a
-    /// gradient does not move.
-    #[test]
-    fn the_flat_step_equals_the_per_variable_step() {
-        let make = || {
-            (
-                Tensor::of_slice(&[1.0f32, -2.0, 0.5, 3.0])
-                    .reshape(&[2, 2])
-                    .set_requires_grad(true),
-                Tensor::of_slice(&[0.3f32, 0.7]).set_requires_grad(true),
-            )
-        };
-        let (xa, ya) = make();
-        let (xb, yb) = make();
-        let unused = Tensor::of_slice(&[5.0f32]).set_requires_grad(true);
-        let mut flat = Adam::new(
-            vec![
-                ("actor.w".into(), xa.shallow_clone()),
-                ("critic.w".into(), ya.shallow_clone()),
-            ],
-            0.05,
-            1e-8,
-            2.0,
-        );
-        let mut each = Adam::new(
-            vec![
-                ("actor.w".into(), xb.shallow_clone()),
-                ("critic.w".into(), yb.shallow_clone()),
-                ("q_tot.w".into(), unused.shallow_clone()),
-            ],
-            0.05,
-            1e-8,
-            2.0,
-        );
-        let loss = |x: &Tensor, y: &Tensor| {
-            (x.square().sum(Kind::Float) * 3.0 + (y * 10.0).exp().sum(Kind::Float)).backward()
-        };
-        for _ in 0..4 {
-            flat.zero_grad();
-            each.zero_grad();
-            loss(&xa, &ya);
-            loss(&xb, &yb);
-            let (na, nb) = (flat.step().unwrap(), each.step().unwrap());
-            assert!((na - nb).abs() < 1e-9 * na.max(1.0), "{na} vs {nb}");
+    /// Adam as `torch.optim.Adam` with per-network clipping, variable by variable in plain
+    /// Rust (f32 elements, f64 norms): the reference for the tensor implementation.
+    struct ReferenceAdam {
+        m: Vec<Vec<f32>>,
+        v: Vec<Vec<f32>>,
+        steps: i32,
+    }
+
+    impl ReferenceAdam {
+        /// `grads[i]` is variable i's gradient (None: no gradient, left alone), `network[i]`
+        /// its network; returns the new values.
+        fn step(
+            &mut self,
+            values: &mut [Vec<f32>],
+            grads: &[Option<Vec<f32>>],
+            network: &[&str],
+            (lr, eps, clip): (f64, f64, f64),
+        ) {
+            let mut sq: Vec<(&str, f64)> = Vec::new();
+            for (g, n) in grads.iter().zip(network) {
+                let Some(g) = g else { continue };
+                let s: f64 = g.iter().map(|x| f64::from(*x) * f64::from(*x)).sum();
+                match sq.iter_mut().find(|(k, _)| k == n) {
+                    Some((_, t)) => *t += s,
+                    None => sq.push((n, s)),
+                }
+            }
+            self.steps += 1;
+            let (b1, b2) = (0.9f64, 0.999f64);
+            let bc1 = (1.0 - b1.powi(self.steps)) as f32;
+            let bc2 = (1.0 - b2.powi(self.steps)) as f32;
+            for (i, g) in grads.iter().enumerate() {
+                let Some(g) = g else { continue };
+                let norm = sq.iter().find(|(k, _)| *k == network[i]).unwrap().1.sqrt();
+                let scale = if clip > 0.0 && norm > clip {
+                    clip / (norm + 1e-6)
+                } else {
+                    1.0
+                };
+                for (k, g) in g.iter().enumerate() {
+                    let g = g * scale as f32;
+                    self.m[i][k] = self.m[i][k] * b1 as f32 + g * (1.0 - b1) as f32;
+                    self.v[i][k] = self.v[i][k] * b2 as f32 + g * g * (1.0 - b2) as f32;
+                    let denom = (self.v[i][k] / bc2).sqrt() + eps as f32;
+                    values[i][k] -= self.m[i][k] / bc1 / denom * lr as f32;
+                }
+            }
         }
-        assert_eq!(
-            Vec::<f32>::from(&xa.reshape(&[-1])),
-            Vec::<f32>::from(&xb.reshape(&[-1]))
+    }
+
+    /// Both paths of the step (flat when every variable has a gradient, per variable when
+    /// one has none) against the reference: a network of two variables clipped, one under
+    /// the clip, and a variable whose first gradient comes at step 3 (the switch from one
+    /// path to the other in one optimiser); a variable without a gradient does not move.
+    #[test]
+    fn the_step_matches_a_reference_adam_on_both_paths() {
+        let names = ["actor.a", "actor.b", "critic.w", "q_tot.w"];
+        let network = ["actor", "actor", "critic", "q_tot"];
+        let init: [Vec<f32>; 4] = [
+            vec![1.0, -2.0, 0.5, 3.0],
+            vec![0.3, -0.7, 2.0],
+            vec![0.1, -0.2],
+            vec![5.0],
+        ];
+        let vars: Vec<Tensor> = init
+            .iter()
+            .map(|v| Tensor::of_slice(v).set_requires_grad(true))
+            .collect();
+        let (lr, eps, clip) = (0.05, 1e-8, 1.0);
+        let mut adam = Adam::new(
+            names
+                .iter()
+                .zip(&vars)
+                .map(|(n, t)| (n.to_string(), t.shallow_clone()))
+                .collect(),
+            lr,
+            eps,
+            clip,
         );
-        assert_eq!(Vec::<f32>::from(&ya), Vec::<f32>::from(&yb));
-        assert_eq!(unused.double_value(&[0]), 5.0);
-        assert_ne!(Vec::<f32>::from(&ya), vec![0.3, 0.7]);
-        // The checkpointed moments are per variable, whichever path made them.
-        let moments = |a: &Adam| {
-            a.state_tensors("main")
-                .into_iter()
-                .filter(|(n, _)| !n.starts_with("main.q_tot") && n != "main.steps")
-                .map(|(n, t)| (n, Vec::<f32>::from(&t.reshape(&[-1]))))
-                .collect::<Vec<_>>()
+        let mut reference = ReferenceAdam {
+            m: init.iter().map(|v| vec![0.0; v.len()]).collect(),
+            v: init.iter().map(|v| vec![0.0; v.len()]).collect(),
+            steps: 0,
         };
-        assert_eq!(moments(&flat), moments(&each));
+        let mut expected: Vec<Vec<f32>> = init.to_vec();
+        for step in 1..=5 {
+            adam.zero_grad();
+            // The actor's gradient is far above the clip, the critic's below it (0.2 x
+            // values of at most 0.2); the Q variable joins the loss at step 3.
+            let mut loss = (vars[0].square().sum(Kind::Float) * 3.0)
+                + (&vars[1] * 10.0).exp().sum(Kind::Float)
+                + vars[2].square().sum(Kind::Float) * 0.1;
+            if step >= 3 {
+                loss += vars[3].square().sum(Kind::Float);
+            }
+            loss.backward();
+            let grads: Vec<Option<Vec<f32>>> = vars
+                .iter()
+                .map(|t| {
+                    let g = t.grad();
+                    g.defined().then(|| Vec::<f32>::from(&g))
+                })
+                .collect();
+            assert_eq!(grads[3].is_some(), step >= 3);
+            adam.step().unwrap();
+            reference.step(&mut expected, &grads, &network, (lr, eps, clip));
+            for ((t, want), name) in vars.iter().zip(&expected).zip(names) {
+                let got = Vec::<f32>::from(t);
+                for (g, w) in got.iter().zip(want) {
+                    assert!(
+                        (g - w).abs() <= 1e-6 * w.abs().max(1.0),
+                        "step {step}, {name}: {got:?} against {want:?}"
+                    );
+                }
+            }
+        }
+        assert_ne!(Vec::<f32>::from(&vars[2]), init[2], "the critic moved");
+        assert_eq!(adam.steps(), 5);
+    }
+
+    #[test]
+    fn an_empty_group_steps_without_error() {
+        let mut adam = Adam::new(Vec::new(), 0.1, 1e-8, 0.0);
+        assert_eq!(adam.step().unwrap(), 0.0);
+        assert_eq!(adam.steps(), 1);
     }
 
     /// With clipping on, a network whose gradient is huge is clipped alone: the other
