@@ -23,10 +23,9 @@ pub struct Adam {
     /// Gradient-norm clip per network (0 = off).
     pub max_grad_norm: f64,
     params: Vec<(String, Tensor)>,
-    /// The first and second moments of all variables, flat in the order of `params`:
-    /// when every variable has a gradient, one step is a dozen whole-buffer operations
-    /// instead of a dozen per variable (TraCo has about 40 variables, and at a [64, 64]
-    /// minibatch the per-variable steps cost as much as the actor's backward).
+    /// The first and second moments of all variables, flat in the order of `params`, so
+    /// that a step is a dozen whole-buffer operations instead of a dozen per variable
+    /// (TraCo has about 40 variables; per variable, Adam took 23 ms of a 190 ms update).
     first_flat: Tensor,
     second_flat: Tensor,
     /// Per-variable views into the flat moments (the checkpoint's named tensors).
@@ -35,8 +34,6 @@ pub struct Adam {
     /// Each network's (top-level path's) range in the flat order; the names are sorted,
     /// so a network's variables are contiguous (checked in [`Adam::new`]).
     groups: Vec<(String, std::ops::Range<i64>)>,
-    /// The index in `groups` of each variable.
-    group_of: Vec<usize>,
     steps: i64,
 }
 
@@ -61,7 +58,6 @@ impl Adam {
             Tensor::zeros(&[total], options),
         );
         let mut groups: Vec<(String, std::ops::Range<i64>)> = Vec::new();
-        let mut group_of = Vec::with_capacity(params.len());
         let (mut first, mut second) = (Vec::new(), Vec::new());
         let mut offset = 0i64;
         for (name, t) in &params {
@@ -81,7 +77,6 @@ impl Adam {
                     groups.push((network_of(name).to_string(), offset..offset + len));
                 }
             }
-            group_of.push(groups.len() - 1);
             offset += len;
         }
         Self {
@@ -95,7 +90,6 @@ impl Adam {
             first,
             second,
             groups,
-            group_of,
             params,
             steps: 0,
         }
@@ -119,12 +113,14 @@ impl Adam {
     }
 
     /// One Adam step from the accumulated gradients; returns the global gradient norm
-    /// before clipping. Variables without a gradient are left alone.
+    /// before clipping. Variables without a gradient are left alone (moments included).
+    ///
+    /// The step works on runs of consecutive variables (in the sorted order) that have a
+    /// gradient: each run's gradients are concatenated, and its moments are one slice of
+    /// the flat buffers, so a step is a dozen operations per run plus one subtraction per
+    /// variable, instead of a dozen per variable. Usually every variable has a gradient (one
+    /// run); TraCo-nocaf's Q head never gets one (two runs).
     pub fn step(&mut self) -> Result<f64, LearnError> {
-        if self.params.is_empty() {
-            self.steps += 1;
-            return Ok(0.0);
-        }
         let grads: Vec<Option<Tensor>> = self
             .params
             .iter()
@@ -133,19 +129,90 @@ impl Adam {
                 g.defined().then_some(g)
             })
             .collect();
-        if grads.iter().all(Option::is_some) {
-            let flat = Tensor::cat(
-                &grads
-                    .iter()
-                    .flatten()
-                    .map(|g| g.reshape(&[-1]))
-                    .collect::<Vec<_>>(),
-                0,
-            );
-            self.step_flat(flat)
-        } else {
-            self.step_each(&grads)
+        // The runs: (first variable, elements range, concatenated gradient).
+        let mut runs: Vec<(usize, std::ops::Range<i64>, Tensor)> = Vec::new();
+        let mut offset = 0i64;
+        let mut start: Option<(usize, i64)> = None;
+        for i in 0..=grads.len() {
+            let has = grads.get(i).is_some_and(Option::is_some);
+            match (start, has) {
+                (None, true) => start = Some((i, offset)),
+                (Some((first, at)), false) => {
+                    let flat = Tensor::cat(
+                        &grads[first..i]
+                            .iter()
+                            .flatten()
+                            .map(|g| g.reshape(&[-1]))
+                            .collect::<Vec<_>>(),
+                        0,
+                    );
+                    runs.push((first, at..offset, flat));
+                    start = None;
+                }
+                _ => {}
+            }
+            if let Some((_, p)) = self.params.get(i) {
+                offset += p.numel() as i64;
+            }
         }
+        // Squared norm per network over the runs, read back once.
+        let parts: Vec<Tensor> = self
+            .groups
+            .iter()
+            .map(|(_, g)| {
+                let mut sum = Tensor::zeros(&[], (Kind::Double, tch::Device::Cpu));
+                for (_, r, flat) in &runs {
+                    let (lo, hi) = (g.start.max(r.start), g.end.min(r.end));
+                    if lo < hi {
+                        sum += flat
+                            .narrow(0, lo - r.start, hi - lo)
+                            .square()
+                            .sum(Kind::Double);
+                    }
+                }
+                sum
+            })
+            .collect();
+        let group_sq = if parts.is_empty() {
+            Vec::new()
+        } else {
+            Vec::<f64>::from(&Tensor::stack(&parts, 0))
+        };
+        let (scales, norm) = self.clip_scales(&group_sq)?;
+        self.steps += 1;
+        let bc1 = 1.0 - self.beta1.powi(self.steps as i32);
+        let bc2 = 1.0 - self.beta2.powi(self.steps as i32);
+        tch::no_grad(|| {
+            for (first, r, g) in &runs {
+                for ((_, gr), scale) in self.groups.iter().zip(&scales) {
+                    let (lo, hi) = (gr.start.max(r.start), gr.end.min(r.end));
+                    if lo < hi && *scale != 1.0 {
+                        let _ = g.narrow(0, lo - r.start, hi - lo).g_mul_scalar_(*scale);
+                    }
+                }
+                let len = r.end - r.start;
+                let mut m = self.first_flat.narrow(0, r.start, len);
+                let mut v = self.second_flat.narrow(0, r.start, len);
+                let _ = m
+                    .g_mul_scalar_(self.beta1)
+                    .g_add_(&(g * (1.0 - self.beta1)));
+                let _ = v
+                    .g_mul_scalar_(self.beta2)
+                    .g_add_(&(g.square() * (1.0 - self.beta2)));
+                let denom = (&v / bc2).sqrt() + self.eps;
+                let update = (&m / bc1) / denom * self.learning_rate;
+                let mut at = 0i64;
+                for (_, p) in self.params[*first..].iter_mut() {
+                    if at >= len {
+                        break;
+                    }
+                    let n = p.numel() as i64;
+                    let _ = p.g_sub_(&update.narrow(0, at, n).view(p.size().as_slice()));
+                    at += n;
+                }
+            }
+        });
+        Ok(norm)
     }
 
     /// Per-network clip scales from the squared norms, and the global norm.
@@ -166,101 +233,6 @@ impl Adam {
             })
             .collect();
         Ok((scales, norm))
-    }
-
-    /// The step when every variable has a gradient, on the flat gradient (`params` order).
-    fn step_flat(&mut self, g: Tensor) -> Result<f64, LearnError> {
-        let sq = g.square();
-        let group_sq = Tensor::stack(
-            &self
-                .groups
-                .iter()
-                .map(|(_, r)| sq.narrow(0, r.start, r.end - r.start).sum(Kind::Double))
-                .collect::<Vec<_>>(),
-            0,
-        );
-        let (scales, norm) = self.clip_scales(&Vec::<f64>::from(&group_sq))?;
-        self.steps += 1;
-        let bc1 = 1.0 - self.beta1.powi(self.steps as i32);
-        let bc2 = 1.0 - self.beta2.powi(self.steps as i32);
-        tch::no_grad(|| {
-            for ((_, r), scale) in self.groups.iter().zip(&scales) {
-                if *scale != 1.0 {
-                    let _ = g.narrow(0, r.start, r.end - r.start).g_mul_scalar_(*scale);
-                }
-            }
-            let m = &mut self.first_flat;
-            let v = &mut self.second_flat;
-            let _ = m
-                .g_mul_scalar_(self.beta1)
-                .g_add_(&(&g * (1.0 - self.beta1)));
-            let _ = v
-                .g_mul_scalar_(self.beta2)
-                .g_add_(&(g.square() * (1.0 - self.beta2)));
-            let denom = (&*v / bc2).sqrt() + self.eps;
-            let update = (&*m / bc1) / denom * self.learning_rate;
-            let mut offset = 0i64;
-            for (_, p) in self.params.iter_mut() {
-                let len = p.numel() as i64;
-                let _ = p.g_sub_(&update.narrow(0, offset, len).view(p.size().as_slice()));
-                offset += len;
-            }
-        });
-        Ok(norm)
-    }
-
-    /// The step variable by variable (some variables have no gradient: a network the loss
-    /// does not reach, such as TraCo-nocaf's Q head).
-    fn step_each(&mut self, grads: &[Option<Tensor>]) -> Result<f64, LearnError> {
-        // Squared norm per network, read back once (a read per variable cost more than
-        // the Adam math).
-        let mut group_sq: Vec<Option<Tensor>> = self.groups.iter().map(|_| None).collect();
-        for (g, &k) in grads.iter().zip(&self.group_of) {
-            let Some(g) = g else { continue };
-            let sq = g.square().sum(Kind::Double);
-            group_sq[k] = Some(match group_sq[k].take() {
-                Some(s) => s + sq,
-                None => sq,
-            });
-        }
-        let sq = Tensor::stack(
-            &group_sq
-                .iter()
-                .map(|t| {
-                    t.as_ref().map_or_else(
-                        || Tensor::zeros(&[], (Kind::Double, tch::Device::Cpu)),
-                        Tensor::shallow_clone,
-                    )
-                })
-                .collect::<Vec<_>>(),
-            0,
-        );
-        let (scales, norm) = self.clip_scales(&Vec::<f64>::from(&sq))?;
-        self.steps += 1;
-        let bc1 = 1.0 - self.beta1.powi(self.steps as i32);
-        let bc2 = 1.0 - self.beta2.powi(self.steps as i32);
-        tch::no_grad(|| {
-            for ((((_, p), g), (m, v)), k) in self
-                .params
-                .iter_mut()
-                .zip(grads)
-                .zip(self.first.iter_mut().zip(self.second.iter_mut()))
-                .zip(&self.group_of)
-            {
-                let Some(g) = g else { continue };
-                let g = g * scales[*k];
-                let _ = m
-                    .g_mul_scalar_(self.beta1)
-                    .g_add_(&(&g * (1.0 - self.beta1)));
-                let _ = v
-                    .g_mul_scalar_(self.beta2)
-                    .g_add_(&(g.square() * (1.0 - self.beta2)));
-                let denom = (&*v / bc2).sqrt() + self.eps;
-                let update = (&*m / bc1) / denom * self.learning_rate;
-                let _ = p.g_sub_(&update);
-            }
-        });
-        Ok(norm)
     }
 
     /// The moments as named tensors (`<prefix>.<var>.m`, `.v`) and the step count.
@@ -395,19 +367,20 @@ mod tests {
         }
     }
 
-    /// Both paths of the step (flat when every variable has a gradient, per variable when
-    /// one has none) against the reference: a network of two variables clipped, one under
-    /// the clip, and a variable whose first gradient comes at step 3 (the switch from one
-    /// path to the other in one optimiser); a variable without a gradient does not move.
+    /// The step against the reference: a network of two variables clipped, one under the
+    /// clip, and a variable in the middle of the order whose first gradient comes at step 3
+    /// (before, the step runs on two runs of variables, then on one); a variable without a
+    /// gradient does not move.
     #[test]
-    fn the_step_matches_a_reference_adam_on_both_paths() {
-        let names = ["actor.a", "actor.b", "critic.w", "q_tot.w"];
-        let network = ["actor", "actor", "critic", "q_tot"];
-        let init: [Vec<f32>; 4] = [
+    fn the_step_matches_a_reference_adam_with_and_without_gaps() {
+        let names = ["actor.a", "actor.b", "critic.w", "q_tot.w", "v_tot.w"];
+        let network = ["actor", "actor", "critic", "q_tot", "v_tot"];
+        let init: [Vec<f32>; 5] = [
             vec![1.0, -2.0, 0.5, 3.0],
             vec![0.3, -0.7, 2.0],
             vec![0.1, -0.2],
             vec![5.0],
+            vec![-1.5, 0.25],
         ];
         let vars: Vec<Tensor> = init
             .iter()
@@ -433,10 +406,13 @@ mod tests {
         for step in 1..=5 {
             adam.zero_grad();
             // The actor's gradient is far above the clip, the critic's below it (0.2 x
-            // values of at most 0.2); the Q variable joins the loss at step 3.
+            // values of at most 0.2); the Q variable, between the critic and V in the
+            // sorted order, joins the loss at step 3 (two runs of variables before, one
+            // after).
             let mut loss = (vars[0].square().sum(Kind::Float) * 3.0)
                 + (&vars[1] * 10.0).exp().sum(Kind::Float)
                 + vars[2].square().sum(Kind::Float) * 0.1;
+            loss += (&vars[4] * 2.0).sin().sum(Kind::Float);
             if step >= 3 {
                 loss += vars[3].square().sum(Kind::Float);
             }
@@ -462,6 +438,7 @@ mod tests {
             }
         }
         assert_ne!(Vec::<f32>::from(&vars[2]), init[2], "the critic moved");
+        assert_ne!(Vec::<f32>::from(&vars[4]), init[4], "V moved");
         assert_eq!(adam.steps(), 5);
     }
 
