@@ -112,16 +112,17 @@ fn every_algorithm_trains_a_few_iterations() {
         for r in &rows {
             let t = &r.team;
             let expected = match algo {
-                AlgorithmName::Traco => [true, true, true, true],
-                AlgorithmName::TracoNocaf => [true, false, false, false],
-                AlgorithmName::Copo => [true, false, false, true],
-                AlgorithmName::Ippo | AlgorithmName::Mfpo => [false; 4],
+                AlgorithmName::Traco => [true, true, true, true, true],
+                AlgorithmName::TracoNocaf => [true, false, false, false, false],
+                AlgorithmName::Copo => [true, false, false, true, false],
+                AlgorithmName::Ippo | AlgorithmName::Mfpo => [false; 5],
             };
             let measured = [
                 t.team_explained_variance,
                 t.q_explained_variance,
                 t.team_advantage_scale,
                 t.team_advantage_corr,
+                t.team_advantage_agreement,
             ];
             for (k, (m, e)) in measured.iter().zip(expected).enumerate() {
                 assert_eq!(m.is_some(), e, "{algo}: team column {k} = {m:?}");

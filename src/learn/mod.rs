@@ -185,6 +185,13 @@ pub struct TeamStats {
     /// neighbourhood advantage with the individual one): near 1, the team term repeats the ego's own
     /// signal; near 0, it adds another one (or noise).
     pub team_advantage_corr: Option<f64>,
+    /// TraCo: correlation of A^D with the domain's realised advantage (V_tot's
+    /// lambda-return minus V_tot, both in reward units). A^D = Q_tot(a_i) - Q_tot(a_i^-),
+    /// and the realised advantage's mean given the action is Q_tot(a_i) - V_tot: they
+    /// differ by a term of the state alone, so a positive value says Q_tot's dependence on
+    /// the agent's action points where the domain's returns went; near 0, A^D is noise to
+    /// the policy.
+    pub team_advantage_agreement: Option<f64>,
 }
 
 /// A multi-agent learner: one policy shared by all agents, plus the algorithm's critics.

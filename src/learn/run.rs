@@ -471,7 +471,13 @@ impl Drop for RunLock {
 pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
     let f: Vec<&str> = line.trim().split(',').collect();
     let columns = ProgressRow::CSV_HEADER.split(',').count();
-    if f.len() != columns && f.len() != ProgressRow::CSV_COLUMNS_BEFORE_TEAM {
+    if ![
+        columns,
+        ProgressRow::CSV_COLUMNS_BEFORE_TEAM,
+        ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT,
+    ]
+    .contains(&f.len())
+    {
         return None;
     }
     let u = |i: usize| f[i].parse::<u64>().ok();
@@ -508,6 +514,7 @@ pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
             q_explained_variance: t(19)?,
             team_advantage_scale: t(20)?,
             team_advantage_corr: t(21)?,
+            team_advantage_agreement: t(22)?,
         },
     })
 }
@@ -777,6 +784,7 @@ mod tests {
             q_explained_variance: Some(-0.25),
             team_advantage_scale: None,
             team_advantage_corr: Some(0.125),
+            team_advantage_agreement: Some(-0.5),
         };
         let row = ProgressRow { team, ..row };
         assert_eq!(parse_progress_line(&row.csv_line()).unwrap().team, team);
@@ -790,5 +798,20 @@ mod tests {
         let back = parse_progress_line(&old.join(",")).unwrap();
         assert_eq!((back.iteration, back.team), (3, Default::default()));
         assert!(parse_progress_line(&format!("{},x,,,", old.join(","))).is_none());
+        // And one written before the agreement column, with the other team values.
+        let before: Vec<String> = row
+            .csv_line()
+            .split(',')
+            .take(ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT)
+            .map(String::from)
+            .collect();
+        let back = parse_progress_line(&before.join(",")).unwrap().team;
+        assert_eq!(
+            back,
+            crate::learn::TeamStats {
+                team_advantage_agreement: None,
+                ..team
+            }
+        );
     }
 }

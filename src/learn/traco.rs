@@ -815,6 +815,12 @@ impl Learner for Traco {
             } else {
                 None
             },
+            team_advantage_agreement: if caf {
+                let realised: Vec<f32> = ret_tot.iter().zip(&v_tot).map(|(r, v)| r - v).collect();
+                correlation(&adv_d, &realised)
+            } else {
+                None
+            },
         };
         Ok(stats)
     }
