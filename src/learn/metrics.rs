@@ -86,13 +86,14 @@ impl ProgressRow {
     }
 
     /// The CSV header, matching [`ProgressRow::csv_line`].
-    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,kl,kl_coeff,explained_variance,steps_per_second,team_explained_variance,q_explained_variance,team_advantage_scale,team_advantage_corr,team_advantage_agreement";
+    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,kl,kl_coeff,explained_variance,steps_per_second,team_explained_variance,q_explained_variance,team_advantage_scale,team_advantage_corr,team_advantage_agreement,team_advantage_at_failures";
 
     /// The number of columns of rows written before the team diagnostics existed (such
     /// rows still parse, with empty team columns).
     pub const CSV_COLUMNS_BEFORE_TEAM: usize = 18;
 
-    /// The number of columns of rows written before `team_advantage_agreement` existed.
+    /// The number of columns of rows written before `team_advantage_agreement` and
+    /// `team_advantage_at_failures` existed.
     pub const CSV_COLUMNS_BEFORE_AGREEMENT: usize = 22;
 
     /// The row as one CSV line (no newline).
@@ -100,7 +101,7 @@ impl ProgressRow {
         let cell = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6}"));
         let t = &self.team;
         format!(
-            "{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2},{},{},{},{},{},{}",
             self.iteration,
             self.env_steps,
             self.agent_steps,
@@ -124,6 +125,7 @@ impl ProgressRow {
             cell(t.team_advantage_scale),
             cell(t.team_advantage_corr),
             cell(t.team_advantage_agreement),
+            cell(t.team_advantage_at_failures),
         )
     }
 }

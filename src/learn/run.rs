@@ -515,6 +515,7 @@ pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
             team_advantage_scale: t(20)?,
             team_advantage_corr: t(21)?,
             team_advantage_agreement: t(22)?,
+            team_advantage_at_failures: t(23)?,
         },
     })
 }
@@ -785,6 +786,7 @@ mod tests {
             team_advantage_scale: None,
             team_advantage_corr: Some(0.125),
             team_advantage_agreement: Some(-0.5),
+            team_advantage_at_failures: Some(1.5),
         };
         let row = ProgressRow { team, ..row };
         assert_eq!(parse_progress_line(&row.csv_line()).unwrap().team, team);
@@ -810,6 +812,7 @@ mod tests {
             back,
             crate::learn::TeamStats {
                 team_advantage_agreement: None,
+                team_advantage_at_failures: None,
                 ..team
             }
         );

@@ -122,6 +122,26 @@ pub fn combine_advantages(
         .collect()
 }
 
+/// The mean A^D over the last steps of trajectories that ended with a penalty (terminated
+/// with a negative last reward: under the reference's reward a crash, out of road or a toll
+/// violation, whose -10 replaces the driving term; a success is +10), in units of A^D's
+/// std over the batch; `None` without such a step or when A^D does not vary.
+pub fn failure_advantage(rollout: &Rollout, batch: &CommonBatch, adv_d: &[f32]) -> Option<f64> {
+    let last_steps: Vec<f32> = rollout
+        .trajectories
+        .iter()
+        .zip(&batch.spans)
+        .filter(|(t, span)| {
+            matches!(t.end, super::buffer::TrajectoryEnd::Terminated(_))
+                && span.end > span.start
+                && batch.rewards[span.end - 1] < 0.0
+        })
+        .map(|(_, span)| adv_d[span.end - 1])
+        .collect();
+    let spread = std_dev(adv_d);
+    (!last_steps.is_empty() && spread > 1e-12).then(|| mean(&last_steps) / spread)
+}
+
 /// The team critics' targets along each trajectory (`spans`): the GAE lambda-return of
 /// V_tot on the domain reward (eq. 8) and the one-step Q_tot target r_tot + gamma
 /// V_tot(s_{t+1}) (eq. 10). `next_v_tot[k]` is V_tot of trajectory k's final state, the
@@ -821,6 +841,11 @@ impl Learner for Traco {
             } else {
                 None
             },
+            team_advantage_at_failures: if caf {
+                failure_advantage(rollout, &batch, &adv_d)
+            } else {
+                None
+            },
         };
         Ok(stats)
     }
@@ -976,6 +1001,46 @@ mod tests {
             0.95,
         );
         assert!((q[0] as f64 - (11.5 + 0.99 * v_final)).abs() < 1e-5);
+    }
+
+    /// The failure column: the mean A^D at the last steps of trajectories that terminated
+    /// with a penalty (not a success, not a truncation or an ongoing life), over A^D's std.
+    #[test]
+    fn the_counterfactual_at_failures_reads_the_penalised_terminal_steps() {
+        use crate::learn::buffer::{Trajectory, TrajectoryEnd};
+        let traj = |rewards: &[f32], end: fn(AgentState) -> TrajectoryEnd| Trajectory {
+            agent: AgentId("a".into()),
+            episode: 0,
+            steps: rewards
+                .iter()
+                .map(|&r| still_step(state(vec![0.1, 0.2, 0.3], 1), r, 0.0))
+                .collect(),
+            end: end(state(vec![0.1, 0.2, 0.3], 1)),
+        };
+        let rollout = Rollout {
+            trajectories: vec![
+                traj(&[0.5, -10.0], TrajectoryEnd::Terminated), // crash: step 1
+                traj(&[0.5, 10.0], TrajectoryEnd::Terminated),  // success: step 3
+                traj(&[-10.0], TrajectoryEnd::Truncated),       // not terminal: step 4
+                traj(&[0.2, -10.0], TrajectoryEnd::Terminated), // out of road: step 6
+                traj(&[0.3], TrajectoryEnd::Ongoing),
+            ],
+            env_steps: 2,
+        };
+        let batch = CommonBatch::new(&rollout);
+        let adv_d = [0.0f32, 2.0, 0.0, -3.0, 5.0, 0.0, 1.0, 0.0];
+        let got = failure_advantage(&rollout, &batch, &adv_d).unwrap();
+        let want = (2.0 + 1.0) / 2.0 / std_dev(&adv_d);
+        assert!((got - want).abs() < 1e-9, "{got} against {want}");
+        assert_eq!(failure_advantage(&rollout, &batch, &[0.0; 8]), None);
+        let calm = Rollout {
+            trajectories: vec![traj(&[0.5, 10.0], TrajectoryEnd::Terminated)],
+            env_steps: 2,
+        };
+        assert_eq!(
+            failure_advantage(&calm, &CommonBatch::new(&calm), &[1.0, -1.0]),
+            None
+        );
     }
 
     /// A step under the null order with action 0 everywhere: `reward` for the agent and
