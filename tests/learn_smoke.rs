@@ -124,6 +124,10 @@ fn every_algorithm_trains_a_few_iterations() {
                 t.team_advantage_corr,
                 t.team_advantage_agreement,
             ];
+            // The failure column is TraCo's alone (and empty in a batch without failures).
+            if algo != AlgorithmName::Traco {
+                assert_eq!(t.team_advantage_at_failures, None, "{algo}");
+            }
             for (k, (m, e)) in measured.iter().zip(expected).enumerate() {
                 assert_eq!(m.is_some(), e, "{algo}: team column {k} = {m:?}");
                 assert!(m.is_none() || finite(*m), "{algo}: team column {k} = {m:?}");

@@ -187,14 +187,15 @@ pub struct TeamStats {
     pub team_advantage_corr: Option<f64>,
     /// TraCo: correlation of A^D with the domain's realised advantage (V_tot's
     /// lambda-return minus V_tot, both in reward units). A^D = Q_tot(a_i) - Q_tot(a_i^-),
-    /// and the realised advantage's mean given the action is Q_tot(a_i) - V_tot: they
-    /// differ by a term of the state alone, so a positive value says Q_tot's dependence on
-    /// the agent's action points where the domain's returns went; near 0, A^D is noise to
-    /// the policy.
+    /// and the realised advantage's mean given the action is about Q_tot(a_i) - V_tot: they
+    /// differ by a term that does not depend on the agent's own action, so a positive value
+    /// says Q_tot's dependence on that action points where the domain's returns went. A
+    /// necessary check, not a sufficient one: the returns' noise keeps the correlation low
+    /// even for an exact Q_tot.
     pub team_advantage_agreement: Option<f64>,
     /// TraCo: the mean A^D over the steps that ended the ego's life with a penalty (crash,
-    /// out of road, toll violation), in units of A^D's std over the batch; empty when no
-    /// such step is in the batch. The domain's value goes on after the ego ends, so a
+    /// out of road, toll violation), less A^D's batch mean, in units of A^D's std over the
+    /// batch; empty when no such step is in the batch. The domain's value goes on after the ego ends, so a
     /// positive value says the team critic credits the actions that removed the ego (its
     /// neighbours drive on more freely).
     pub team_advantage_at_failures: Option<f64>,

@@ -471,12 +471,10 @@ impl Drop for RunLock {
 pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
     let f: Vec<&str> = line.trim().split(',').collect();
     let columns = ProgressRow::CSV_HEADER.split(',').count();
-    if ![
-        columns,
-        ProgressRow::CSV_COLUMNS_BEFORE_TEAM,
-        ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT,
-    ]
-    .contains(&f.len())
+    // Rows of older versions: without the team columns, or with only some of them (a
+    // missing cell reads as empty).
+    if f.len() != ProgressRow::CSV_COLUMNS_BEFORE_TEAM
+        && !(ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT..=columns).contains(&f.len())
     {
         return None;
     }
@@ -812,6 +810,21 @@ mod tests {
             back,
             crate::learn::TeamStats {
                 team_advantage_agreement: None,
+                team_advantage_at_failures: None,
+                ..team
+            }
+        );
+        // And one with the agreement column but not the failure column (commit 33d2cad).
+        let with_agreement: Vec<String> = row
+            .csv_line()
+            .split(',')
+            .take(ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT + 1)
+            .map(String::from)
+            .collect();
+        let back = parse_progress_line(&with_agreement.join(",")).unwrap().team;
+        assert_eq!(
+            back,
+            crate::learn::TeamStats {
                 team_advantage_at_failures: None,
                 ..team
             }

@@ -122,10 +122,13 @@ pub fn combine_advantages(
         .collect()
 }
 
-/// The mean A^D over the last steps of trajectories that ended with a penalty (terminated
-/// with a negative last reward: under the reference's reward a crash, out of road or a toll
-/// violation, whose -10 replaces the driving term; a success is +10), in units of A^D's
-/// std over the batch; `None` without such a step or when A^D does not vary.
+/// The mean A^D over the last steps of trajectories that ended with a penalty, minus A^D's
+/// batch mean, in units of A^D's std over the batch; `None` without such a step or when
+/// A^D does not vary. Centred because the advantage is standardised per minibatch: an
+/// offset common to all of A^D moves no action. A penalised end is a terminated trajectory
+/// whose last reward is negative: the terminal outcome replaces the driving term, so under
+/// the reference's reward that is a crash, out of road or a toll violation (-10), and never
+/// a success (+10); a penalty overridden to 0 would not count.
 pub fn failure_advantage(rollout: &Rollout, batch: &CommonBatch, adv_d: &[f32]) -> Option<f64> {
     let last_steps: Vec<f32> = rollout
         .trajectories
@@ -139,7 +142,7 @@ pub fn failure_advantage(rollout: &Rollout, batch: &CommonBatch, adv_d: &[f32]) 
         .map(|(_, span)| adv_d[span.end - 1])
         .collect();
     let spread = std_dev(adv_d);
-    (!last_steps.is_empty() && spread > 1e-12).then(|| mean(&last_steps) / spread)
+    (!last_steps.is_empty() && spread > 1e-12).then(|| (mean(&last_steps) - mean(adv_d)) / spread)
 }
 
 /// The team critics' targets along each trajectory (`spans`): the GAE lambda-return of
@@ -1004,7 +1007,8 @@ mod tests {
     }
 
     /// The failure column: the mean A^D at the last steps of trajectories that terminated
-    /// with a penalty (not a success, not a truncation or an ongoing life), over A^D's std.
+    /// with a penalty (not a success, not a truncation or an ongoing life), less A^D's
+    /// mean, over A^D's std.
     #[test]
     fn the_counterfactual_at_failures_reads_the_penalised_terminal_steps() {
         use crate::learn::buffer::{Trajectory, TrajectoryEnd};
@@ -1030,7 +1034,7 @@ mod tests {
         let batch = CommonBatch::new(&rollout);
         let adv_d = [0.0f32, 2.0, 0.0, -3.0, 5.0, 0.0, 1.0, 0.0];
         let got = failure_advantage(&rollout, &batch, &adv_d).unwrap();
-        let want = (2.0 + 1.0) / 2.0 / std_dev(&adv_d);
+        let want = ((2.0 + 1.0) / 2.0 - 5.0 / 8.0) / std_dev(&adv_d);
         assert!((got - want).abs() < 1e-9, "{got} against {want}");
         assert_eq!(failure_advantage(&rollout, &batch, &[0.0; 8]), None);
         let calm = Rollout {
