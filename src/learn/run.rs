@@ -798,36 +798,28 @@ mod tests {
         let back = parse_progress_line(&old.join(",")).unwrap();
         assert_eq!((back.iteration, back.team), (3, Default::default()));
         assert!(parse_progress_line(&format!("{},x,,,", old.join(","))).is_none());
-        // And one written before the agreement column, with the other team values.
-        let before: Vec<String> = row
-            .csv_line()
-            .split(',')
-            .take(ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT)
-            .map(String::from)
-            .collect();
-        let back = parse_progress_line(&before.join(",")).unwrap().team;
-        assert_eq!(
-            back,
-            crate::learn::TeamStats {
-                team_advantage_agreement: None,
-                team_advantage_at_failures: None,
-                ..team
-            }
-        );
-        // And one with the agreement column but not the failure column (commit 33d2cad).
-        let with_agreement: Vec<String> = row
-            .csv_line()
-            .split(',')
-            .take(ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT + 1)
-            .map(String::from)
-            .collect();
-        let back = parse_progress_line(&with_agreement.join(",")).unwrap().team;
-        assert_eq!(
-            back,
-            crate::learn::TeamStats {
-                team_advantage_at_failures: None,
-                ..team
-            }
-        );
+        // Rows written before the agreement column, and with it but before the failure
+        // column (commit 33d2cad): the columns they have, the rest empty.
+        let line = row.csv_line();
+        let cells: Vec<&str> = line.split(',').collect();
+        let before_agreement = crate::learn::TeamStats {
+            team_advantage_agreement: None,
+            team_advantage_at_failures: None,
+            ..team
+        };
+        let before_failures = crate::learn::TeamStats {
+            team_advantage_at_failures: None,
+            ..team
+        };
+        for (columns, expected) in [
+            (ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT, before_agreement),
+            (
+                ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT + 1,
+                before_failures,
+            ),
+        ] {
+            let back = parse_progress_line(&cells[..columns].join(",")).unwrap();
+            assert_eq!(back.team, expected, "{columns} columns");
+        }
     }
 }
