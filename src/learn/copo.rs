@@ -340,8 +340,6 @@ impl Learner for Copo {
             team_explained_variance: (n > 0)
                 .then(|| explained_variance(&to_vec(&v_nei), &to_vec(&ret_nei))),
             team_advantage_corr: correlation(&to_vec(&a_nei), &to_vec(&a_ind)),
-            team_advantage_agreement: None,
-            team_advantage_at_failures: None,
             ..Default::default()
         };
         Ok(stats)

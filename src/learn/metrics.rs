@@ -135,8 +135,9 @@ impl ProgressRow {
 /// so the team terms built on it (A^D, eq. 12; CoPO's neighbourhood advantage) are noise,
 /// while success and reward look like any other run's. It happened unnoticed: TraCo with
 /// raw team targets at gamma 0.999 on the intersection fitted nothing (explained variance
-/// at most 0.06 after 25k steps, 2 runs of 200k; docs/results.md). [`TeamCriticWatch::observe`] says so once per `train`
-/// process (a resumed run watches anew).
+/// at most 0.06 after 25k steps, 2 runs of 200k; docs/results.md).
+/// [`TeamCriticWatch::observe`] says so once per `train` process (a resumed run watches
+/// anew).
 #[derive(Debug, Default)]
 pub struct TeamCriticWatch {
     /// Consecutive rows whose team explained variance was below [`Self::FLOOR`].

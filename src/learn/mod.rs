@@ -195,9 +195,9 @@ pub struct TeamStats {
     pub team_advantage_agreement: Option<f64>,
     /// TraCo: the mean A^D over the steps that ended the ego's life with a penalty (crash,
     /// out of road, toll violation), less A^D's batch mean, in units of A^D's std over the
-    /// batch; empty when no such step is in the batch. The domain's value goes on after the ego ends, so a
-    /// positive value says the team critic credits the actions that removed the ego (its
-    /// neighbours drive on more freely).
+    /// batch; empty when no such step is in the batch. The domain's value goes on after
+    /// the ego ends, so a positive value says the team critic credits the actions that
+    /// removed the ego (its neighbours drive on more freely).
     pub team_advantage_at_failures: Option<f64>,
 }
 

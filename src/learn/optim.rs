@@ -26,12 +26,11 @@ pub struct Adam {
     /// The first and second moments of all variables, flat in the order of `params`, so
     /// that a step is a dozen whole-buffer operations instead of a dozen per variable
     /// (TraCo has about 40 variables; per variable, Adam took 23 ms of a 190 ms update).
-    first_flat: Tensor,
-    second_flat: Tensor,
-    /// Per-variable views into the flat moments (the checkpoint's named tensors).
-    first: Vec<Tensor>,
-    second: Vec<Tensor>,
-    /// Each network's (top-level path's) range in the flat order; the names are sorted,
+    first: Tensor,
+    second: Tensor,
+    /// Each variable's elements in the flat order.
+    spans: Vec<std::ops::Range<i64>>,
+    /// Each network's (top-level path's) elements in the flat order; the names are sorted,
     /// so a network's variables are contiguous (checked in [`Adam::new`]).
     groups: Vec<(String, std::ops::Range<i64>)>,
     steps: i64,
@@ -46,26 +45,13 @@ impl Adam {
         max_grad_norm: f64,
     ) -> Self {
         params.sort_by(|a, b| a.0.cmp(&b.0));
-        let total: i64 = params.iter().map(|(_, t)| t.numel() as i64).sum();
-        // The moments take the variables' kind and device (all alike in one VarStore).
-        let options = params
-            .first()
-            .map_or((Kind::Float, tch::Device::Cpu), |(_, t)| {
-                (t.kind(), t.device())
-            });
-        let (first_flat, second_flat) = (
-            Tensor::zeros(&[total], options),
-            Tensor::zeros(&[total], options),
-        );
+        let mut spans = Vec::with_capacity(params.len());
         let mut groups: Vec<(String, std::ops::Range<i64>)> = Vec::new();
-        let (mut first, mut second) = (Vec::new(), Vec::new());
         let mut offset = 0i64;
         for (name, t) in &params {
-            let len = t.numel() as i64;
-            first.push(first_flat.narrow(0, offset, len).view(t.size().as_slice()));
-            second.push(second_flat.narrow(0, offset, len).view(t.size().as_slice()));
+            let span = offset..offset + t.numel() as i64;
             match groups.last_mut() {
-                Some((g, range)) if g == network_of(name) => range.end = offset + len,
+                Some((g, range)) if g == network_of(name) => range.end = span.end,
                 _ => {
                     // A network split by the sort (a name such as `actor-x` between
                     // `actor` and `actor.w`) would be clipped as two.
@@ -74,25 +60,41 @@ impl Adam {
                         "network {} is not contiguous in the sorted names",
                         network_of(name)
                     );
-                    groups.push((network_of(name).to_string(), offset..offset + len));
+                    groups.push((network_of(name).to_string(), span.clone()));
                 }
             }
-            offset += len;
+            offset = span.end;
+            spans.push(span);
         }
+        // The moments take the variables' kind and device (all alike in one VarStore).
+        let options = params
+            .first()
+            .map_or((Kind::Float, tch::Device::Cpu), |(_, t)| {
+                (t.kind(), t.device())
+            });
         Self {
             learning_rate,
             beta1: 0.9,
             beta2: 0.999,
             eps,
             max_grad_norm,
-            first_flat,
-            second_flat,
-            first,
-            second,
+            first: Tensor::zeros(&[offset], options),
+            second: Tensor::zeros(&[offset], options),
+            spans,
             groups,
             params,
             steps: 0,
         }
+    }
+
+    /// Variable `i`'s first and second moments, views into the flat buffers.
+    fn moments(&self, i: usize) -> (Tensor, Tensor) {
+        let (span, shape) = (&self.spans[i], self.params[i].1.size());
+        let view = |flat: &Tensor| {
+            flat.narrow(0, span.start, span.end - span.start)
+                .view(shape.as_slice())
+        };
+        (view(&self.first), view(&self.second))
     }
 
     /// Clears the gradients of the group's variables.
@@ -129,31 +131,28 @@ impl Adam {
                 g.defined().then_some(g)
             })
             .collect();
-        // The runs: (first variable, elements range, concatenated gradient).
-        let mut runs: Vec<(usize, std::ops::Range<i64>, Tensor)> = Vec::new();
-        let mut offset = 0i64;
-        let mut start: Option<(usize, i64)> = None;
-        for i in 0..=grads.len() {
-            let has = grads.get(i).is_some_and(Option::is_some);
-            match (start, has) {
-                (None, true) => start = Some((i, offset)),
-                (Some((first, at)), false) => {
-                    let flat = Tensor::cat(
-                        &grads[first..i]
-                            .iter()
-                            .flatten()
-                            .map(|g| g.reshape(&[-1]))
-                            .collect::<Vec<_>>(),
-                        0,
-                    );
-                    runs.push((first, at..offset, flat));
-                    start = None;
-                }
-                _ => {}
+        // The runs: maximal ranges of consecutive variables with a gradient, each with its
+        // elements in the flat order and its concatenated gradient.
+        let mut runs: Vec<(std::ops::Range<usize>, std::ops::Range<i64>, Tensor)> = Vec::new();
+        let mut i = 0;
+        while i < grads.len() {
+            let first = i;
+            while i < grads.len() && grads[i].is_some() {
+                i += 1;
             }
-            if let Some((_, p)) = self.params.get(i) {
-                offset += p.numel() as i64;
+            if i > first {
+                let flat = Tensor::cat(
+                    &grads[first..i]
+                        .iter()
+                        .flatten()
+                        .map(|g| g.reshape(&[-1]))
+                        .collect::<Vec<_>>(),
+                    0,
+                );
+                let elements = self.spans[first].start..self.spans[i - 1].end;
+                runs.push((first..i, elements, flat));
             }
+            i += 1;
         }
         // Squared norm per network over the runs, read back once.
         let parts: Vec<Tensor> = self
@@ -183,7 +182,7 @@ impl Adam {
         let bc1 = 1.0 - self.beta1.powi(self.steps as i32);
         let bc2 = 1.0 - self.beta2.powi(self.steps as i32);
         tch::no_grad(|| {
-            for (first, r, g) in &runs {
+            for (vars, r, g) in &runs {
                 for ((_, gr), scale) in self.groups.iter().zip(&scales) {
                     let (lo, hi) = (gr.start.max(r.start), gr.end.min(r.end));
                     if lo < hi && *scale != 1.0 {
@@ -191,8 +190,8 @@ impl Adam {
                     }
                 }
                 let len = r.end - r.start;
-                let mut m = self.first_flat.narrow(0, r.start, len);
-                let mut v = self.second_flat.narrow(0, r.start, len);
+                let mut m = self.first.narrow(0, r.start, len);
+                let mut v = self.second.narrow(0, r.start, len);
                 let _ = m
                     .g_mul_scalar_(self.beta1)
                     .g_add_(&(g * (1.0 - self.beta1)));
@@ -201,14 +200,10 @@ impl Adam {
                     .g_add_(&(g.square() * (1.0 - self.beta2)));
                 let denom = (&v / bc2).sqrt() + self.eps;
                 let update = (&m / bc1) / denom * self.learning_rate;
-                let mut at = 0i64;
-                for (_, p) in self.params[*first..].iter_mut() {
-                    if at >= len {
-                        break;
-                    }
-                    let n = p.numel() as i64;
-                    let _ = p.g_sub_(&update.narrow(0, at, n).view(p.size().as_slice()));
-                    at += n;
+                for k in vars.clone() {
+                    let (span, p) = (&self.spans[k], &mut self.params[k].1);
+                    let part = update.narrow(0, span.start - r.start, span.end - span.start);
+                    let _ = p.g_sub_(&part.view(p.size().as_slice()));
                 }
             }
         });
@@ -238,7 +233,8 @@ impl Adam {
     /// The moments as named tensors (`<prefix>.<var>.m`, `.v`) and the step count.
     pub fn state_tensors(&self, prefix: &str) -> Vec<(String, Tensor)> {
         let mut out = Vec::new();
-        for ((name, _), (m, v)) in self.params.iter().zip(self.first.iter().zip(&self.second)) {
+        for (i, (name, _)) in self.params.iter().enumerate() {
+            let (m, v) = self.moments(i);
             // Copies: a view would save the whole flat buffer's storage with it.
             out.push((format!("{prefix}.{name}.m"), m.copy()));
             out.push((format!("{prefix}.{name}.v"), v.copy()));
@@ -258,11 +254,8 @@ impl Adam {
                 LearnError::Torch(tch::TchError::TensorNameNotFound(key, "checkpoint".into()))
             })
         };
-        for ((name, p), (m, v)) in self
-            .params
-            .iter()
-            .zip(self.first.iter_mut().zip(self.second.iter_mut()))
-        {
+        for (i, (name, p)) in self.params.iter().enumerate() {
+            let (mut m, mut v) = self.moments(i);
             let sm = get(format!("{prefix}.{name}.m"))?;
             let sv = get(format!("{prefix}.{name}.v"))?;
             if sm.size() != p.size() || sv.size() != p.size() {

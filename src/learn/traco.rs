@@ -833,22 +833,17 @@ impl Learner for Traco {
                 let term: Vec<f32> = adv.iter().zip(&adv_s).map(|(a, s)| a - s).collect();
                 std_dev(&term) / std_dev(&adv_s).max(1e-12)
             }),
-            team_advantage_corr: if caf {
-                correlation(&adv_d, &adv_s)
-            } else {
-                None
-            },
-            team_advantage_agreement: if caf {
-                let realised: Vec<f32> = ret_tot.iter().zip(&v_tot).map(|(r, v)| r - v).collect();
-                correlation(&adv_d, &realised)
-            } else {
-                None
-            },
-            team_advantage_at_failures: if caf {
-                failure_advantage(rollout, &batch, &adv_d)
-            } else {
-                None
-            },
+            team_advantage_corr: caf.then(|| correlation(&adv_d, &adv_s)).flatten(),
+            team_advantage_agreement: caf
+                .then(|| {
+                    let realised: Vec<f32> =
+                        ret_tot.iter().zip(&v_tot).map(|(r, v)| r - v).collect();
+                    correlation(&adv_d, &realised)
+                })
+                .flatten(),
+            team_advantage_at_failures: caf
+                .then(|| failure_advantage(rollout, &batch, &adv_d))
+                .flatten(),
         };
         Ok(stats)
     }
