@@ -358,6 +358,31 @@ pub struct TracoConfig {
     /// Q_tot (a gradient divided by the returns' std). No effect without `team_value_norm`.
     #[serde(skip_serializing_if = "is_false")]
     pub order_ascent_in_reward_units: bool,
+    /// What A^D (eq. 5) takes as the domain's outcome with the order, against Q_tot of the
+    /// null order's action: `q-tot` (the paper's form, Q_tot of the taken action) or
+    /// `domain-return` (the domain's realised lambda-return, the V_tot target).
+    #[serde(skip_serializing_if = "CafOutcome::is_default")]
+    pub caf_outcome: CafOutcome,
+}
+
+/// The first term of the counterfactual advantage A^D = outcome - Q_tot(s_i, a_i^-, a_-i).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum CafOutcome {
+    /// Q_tot(s_i, a_i, a_-i) of the action taken (eq. 5 with the sampled action).
+    #[default]
+    QTot,
+    /// The domain's realised lambda-return G_tot from the step (V_tot's target, in reward
+    /// units): the outcome as it happened, not as Q_tot reads it, so A^D's dependence on
+    /// the sampled action does not rest on Q_tot's action input. Q_tot of the null order
+    /// stays, as a baseline that does not depend on the sampled action.
+    DomainReturn,
+}
+
+impl CafOutcome {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 fn is_false(b: &bool) -> bool {
@@ -380,6 +405,7 @@ impl Default for TracoConfig {
             q_dueling: false,
             team_value_norm: false,
             order_ascent_in_reward_units: false,
+            caf_outcome: CafOutcome::QTot,
         }
     }
 }
@@ -609,13 +635,17 @@ mod tests {
         let text = c.to_toml_string();
         assert!(!text.contains("coordinator_hidden") && !text.contains("team_hidden"));
         assert!(!text.contains("q_dueling") && !text.contains("team_value_norm"));
-        assert!(!text.contains("order_ascent_in_reward_units"));
+        assert!(!text.contains("order_ascent_in_reward_units") && !text.contains("caf_outcome"));
         let mut narrow = c.clone();
         narrow.traco.coordinator_hidden = Some(vec![32]);
         narrow.traco.team_hidden = Some(vec![48, 32]);
         narrow.traco.q_dueling = true;
         narrow.traco.team_value_norm = true;
         narrow.traco.order_ascent_in_reward_units = true;
+        narrow.traco.caf_outcome = CafOutcome::DomainReturn;
+        assert!(narrow
+            .to_toml_string()
+            .contains("caf_outcome = \"domain-return\""));
         let back = LearnConfig::from_toml_str(&narrow.to_toml_string()).unwrap();
         assert_eq!(back, narrow);
         assert_eq!(back.coordinator_hidden(), &[32]);
@@ -627,6 +657,8 @@ mod tests {
             LearnConfig::from_toml_str("[traco]\norder_ascent_in_reward_units = true\n").unwrap();
         let err = alone.resolve().unwrap_err().to_string();
         assert!(err.contains("needs traco.team_value_norm"), "{err}");
+        let typo = LearnConfig::from_toml_str("[traco]\ncaf_outcome = \"domain\"\n").unwrap_err();
+        assert!(typo.to_string().contains("domain-return"), "{typo}");
         assert_eq!(
             "traco-nocaf".parse::<AlgorithmName>().unwrap(),
             AlgorithmName::TracoNocaf

@@ -73,7 +73,7 @@ use super::buffer::{
     domain_neighbours, neighbour_table, obs_matrix, to_vec, token_size, vector, CommonBatch,
     NeighbourTable, NeighbourTensors, Rollout,
 };
-use super::config::LearnConfig;
+use super::config::{CafOutcome, LearnConfig};
 use super::gae::gae_batch;
 use super::ippo::mean;
 use super::nets::{CrossAttention, Mlp};
@@ -88,16 +88,17 @@ use super::{
 };
 use crate::env::api::AgentId;
 
-/// Eq. (5): A^D = Q(a_taken) - Q(a_null), with `q` evaluating the team value for the
-/// agent's own action while everything else (state, others' actions) is held fixed;
-/// `q_taken` is Q at the taken action, evaluated once by the caller (the update also logs
-/// how well it fits).
+/// Eq. (5): A^D = outcome - Q(a_null), with `q` evaluating the team value for the agent's
+/// own action while everything else (state, others' actions) is held fixed. `outcome` is
+/// the domain's outcome with the order, per step: Q at the taken action (evaluated once by
+/// the caller, which also logs how well it fits) or the domain's realised return
+/// (`traco.caf_outcome`).
 pub fn counterfactual_advantage(
     q: impl Fn(&Tensor) -> Tensor,
-    q_taken: &Tensor,
+    outcome: &Tensor,
     null_order_action: &Tensor,
 ) -> Tensor {
-    q_taken - q(null_order_action)
+    outcome - q(null_order_action)
 }
 
 /// Eq. (6) with A^D in one agent's units: A = A^s + alpha A^D / (1 + n_i), n_i the number
@@ -538,6 +539,35 @@ impl Traco {
         )
     }
 
+    /// A^D per step (eq. 5) and Q_tot of the taken actions, in reward units, without
+    /// gradient; `ret_tot` is the domain's lambda-return per step (reward units), the
+    /// outcome under `traco.caf_outcome = "domain-return"`.
+    fn counterfactual(
+        &self,
+        features: &Tensor,
+        domain: &DomainPool,
+        obs: &Tensor,
+        taken: &Tensor,
+        ret_tot: &Tensor,
+    ) -> (Tensor, Tensor) {
+        let team = &self.nets.team;
+        tch::no_grad(|| {
+            let q = |a: &Tensor| team.to_reward_units(&team.q_tot(features, a, domain));
+            let q_taken = q(taken);
+            let n = obs.size()[0];
+            let null_action = self
+                .nets
+                .actor
+                .mean(&Tensor::cat(&[obs.shallow_clone(), self.null_orders(n)], 1))
+                .clamp(-1.0, 1.0);
+            let outcome = match self.config.traco.caf_outcome {
+                CafOutcome::QTot => q_taken.shallow_clone(),
+                CafOutcome::DomainReturn => ret_tot.shallow_clone(),
+            };
+            (counterfactual_advantage(q, &outcome, &null_action), q_taken)
+        })
+    }
+
     fn batch_values(&self, f: impl Fn() -> Tensor, n: usize) -> Vec<f32> {
         if n == 0 {
             Vec::new()
@@ -720,23 +750,13 @@ impl Learner for Traco {
         let (ret_tot, q_target) =
             team_targets(&batch.spans, &r_tot, &v_tot, &next_v_tot, gamma, lambda);
 
-        // A^D (eq. 5): Q_tot of the taken action against Q_tot of a(z^-), the policy mean
-        // under the null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's
-        // units), then standardised per minibatch by the PPO core.
+        // A^D (eq. 5): the domain's outcome with the order (Q_tot of the taken action, or
+        // the realised domain return) against Q_tot of a(z^-), the policy mean under the
+        // null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's units),
+        // then standardised per minibatch by the PPO core.
         let (adv_d, q_taken) = if caf && n > 0 {
-            let (adv_d, q_taken) = tch::no_grad(|| {
-                let q = |a: &Tensor| team.to_reward_units(&team.q_tot(&features, a, &domain));
-                let q_taken = q(&taken);
-                let null_action = self
-                    .nets
-                    .actor
-                    .mean(&Tensor::cat(
-                        &[obs.shallow_clone(), self.null_orders(n as i64)],
-                        1,
-                    ))
-                    .clamp(-1.0, 1.0);
-                (counterfactual_advantage(q, &q_taken, &null_action), q_taken)
-            });
+            let (adv_d, q_taken) =
+                self.counterfactual(&features, &domain, &obs, &taken, &vector(&ret_tot));
             (to_vec(&adv_d), Some(to_vec(&q_taken)))
         } else {
             (vec![0.0; n], None)
@@ -1307,6 +1327,43 @@ mod tests {
         let taken = Tensor::of_slice(&[0.75f32, 0.0, -0.6, 0.0]).reshape(&[2, 2]);
         let ad = to_vec(&counterfactual_advantage(q, &q(&taken), &null));
         assert!(ad[0] > 0.0 && ad[1] < 0.0, "{ad:?}");
+    }
+
+    /// With `traco.caf_outcome = "domain-return"` A^D credits the outcome as it happened:
+    /// it rises one for one with the domain's realised return and does not move when the
+    /// taken action changes (Q_tot's action input is read only at the null order's action);
+    /// with the paper's form it reads Q_tot at the taken action, so it moves with it.
+    #[test]
+    fn the_domain_return_counterfactual_credits_the_realised_outcome() {
+        let mut t = small(1);
+        let states: Vec<AgentState> = (0..3)
+            .map(|k| state(vec![0.2 * k as f32, 0.5, 0.3], 2))
+            .collect();
+        let refs: Vec<&AgentState> = states.iter().collect();
+        let obs = t.obs(&refs);
+        let domain = t.domain_pool(&refs, None);
+        let features = tch::no_grad(|| t.nets.team.features(&obs, &domain));
+        let taken = Tensor::of_slice(&[0.5f32, -0.2, -0.7, 0.9, 0.1, 0.1]).reshape(&[3, 2]);
+        let swerved = -&taken;
+        let ret = vector(&[3.0, -1.0, 10.0]);
+        let ad = |t: &Traco, a: &Tensor, ret: &Tensor| {
+            to_vec(&t.counterfactual(&features, &domain, &obs, a, ret).0)
+        };
+
+        t.config.traco.caf_outcome = CafOutcome::DomainReturn;
+        let base = ad(&t, &taken, &ret);
+        assert_eq!(base, ad(&t, &swerved, &ret));
+        let raised = ad(&t, &taken, &vector(&[3.0, 1.5, 10.0]));
+        assert!(
+            (raised[1] - base[1] - 2.5).abs() < 1e-5,
+            "{base:?} -> {raised:?}"
+        );
+        assert_eq!((raised[0], raised[2]), (base[0], base[2]));
+
+        t.config.traco.caf_outcome = CafOutcome::QTot;
+        let paper = ad(&t, &taken, &ret);
+        assert_eq!(paper, ad(&t, &taken, &vector(&[0.0, 0.0, 0.0])));
+        assert_ne!(paper, ad(&t, &swerved, &ret));
     }
 
     /// Order dropout: with `null_order_prob` 1 every order issued in training is the null
