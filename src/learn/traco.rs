@@ -35,6 +35,10 @@
 //! order is in the actor's training distribution: a share `traco.null_order_prob` of the
 //! orders issued in training is z = 0 (order dropout), so a_i^- is what the trained
 //! policy does on its own observation, not an extrapolation to an input it never saw.
+//! With `traco.caf_outcome = "domain-return"` the first term is the domain's realised
+//! lambda-return G_tot instead of Q_tot(s_i, a_i, a_-i): the outcome as it happened, so that
+//! A^D's dependence on the sampled action does not rest on Q_tot's reading of a_i (Q_tot of
+//! the null order, which does not depend on it, stays as the baseline).
 //! A_i = A^s + alpha A^D / (1 + n_i) (eq. 6 with A^D in one agent's units, n_i the
 //! domain's size: [`combine_advantages`]), then standardised per minibatch by the PPO core.
 //!
