@@ -112,10 +112,10 @@ fn every_algorithm_trains_a_few_iterations() {
         for r in &rows {
             let t = &r.team;
             let expected = match algo {
-                AlgorithmName::Traco => [true, true, true, true, true],
-                AlgorithmName::TracoNocaf => [true, false, false, false, false],
-                AlgorithmName::Copo => [true, false, false, true, false],
-                AlgorithmName::Ippo | AlgorithmName::Mfpo => [false; 5],
+                AlgorithmName::Traco => [true, true, true, true, true, true],
+                AlgorithmName::TracoNocaf => [true, false, false, false, false, false],
+                AlgorithmName::Copo => [true, false, false, true, false, false],
+                AlgorithmName::Ippo | AlgorithmName::Mfpo => [false; 6],
             };
             let measured = [
                 t.team_explained_variance,
@@ -123,6 +123,7 @@ fn every_algorithm_trains_a_few_iterations() {
                 t.team_advantage_scale,
                 t.team_advantage_corr,
                 t.team_advantage_agreement,
+                t.team_q_agreement,
             ];
             // The failure column is TraCo's alone (and empty in a batch without failures).
             if algo != AlgorithmName::Traco {

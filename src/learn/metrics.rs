@@ -86,7 +86,7 @@ impl ProgressRow {
     }
 
     /// The CSV header, matching [`ProgressRow::csv_line`].
-    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,kl,kl_coeff,explained_variance,steps_per_second,team_explained_variance,q_explained_variance,team_advantage_scale,team_advantage_corr,team_advantage_agreement,team_advantage_at_failures";
+    pub const CSV_HEADER: &'static str = "iteration,env_steps,agent_steps,episodes,success_rate,safety,efficiency,mean_reward,policy_loss,value_loss,entropy,aux_loss,approx_kl,clip_fraction,kl,kl_coeff,explained_variance,steps_per_second,team_explained_variance,q_explained_variance,team_advantage_scale,team_advantage_corr,team_advantage_agreement,team_advantage_at_failures,team_q_agreement";
 
     /// The number of columns of rows written before the team diagnostics existed (such
     /// rows still parse, with empty team columns).
@@ -96,12 +96,15 @@ impl ProgressRow {
     /// `team_advantage_at_failures` existed.
     pub const CSV_COLUMNS_BEFORE_AGREEMENT: usize = 22;
 
+    /// The number of columns of rows written before `team_q_agreement` existed.
+    pub const CSV_COLUMNS_BEFORE_Q_AGREEMENT: usize = 24;
+
     /// The row as one CSV line (no newline).
     pub fn csv_line(&self) -> String {
         let cell = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.6}"));
         let t = &self.team;
         format!(
-            "{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.2},{},{},{},{},{},{},{}",
             self.iteration,
             self.env_steps,
             self.agent_steps,
@@ -126,6 +129,7 @@ impl ProgressRow {
             cell(t.team_advantage_corr),
             cell(t.team_advantage_agreement),
             cell(t.team_advantage_at_failures),
+            cell(t.team_q_agreement),
         )
     }
 }

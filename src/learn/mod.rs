@@ -191,7 +191,9 @@ pub struct TeamStats {
     /// differ by a term that does not depend on the agent's own action, so a positive value
     /// says Q_tot's dependence on that action points where the domain's returns went. A
     /// necessary check, not a sufficient one: the returns' noise keeps the correlation low
-    /// even for an exact Q_tot.
+    /// even for an exact Q_tot (`team_q_agreement` is the same batch's reference). With
+    /// `traco.caf_outcome = "domain-return"` A^D contains the realised return itself, so
+    /// the value is high by construction and says little.
     pub team_advantage_agreement: Option<f64>,
     /// TraCo: the mean A^D over the steps that ended the ego's life with a penalty (crash,
     /// out of road, toll violation), less A^D's batch mean, in units of A^D's std over the
@@ -199,6 +201,12 @@ pub struct TeamStats {
     /// the ego ends, so a positive value says the team critic credits the actions that
     /// removed the ego (its neighbours drive on more freely).
     pub team_advantage_at_failures: Option<f64>,
+    /// TraCo: correlation of Q_tot(a_i) - V_tot, Q_tot's whole reading of the taken
+    /// action, with the same realised advantage: the reference for
+    /// `team_advantage_agreement` under the same returns' noise. Near it, A^D follows the
+    /// returns as far as Q_tot does; far above it, Q_tot tracks the outcomes but its
+    /// dependence on the agent's own action does not.
+    pub team_q_agreement: Option<f64>,
 }
 
 /// A multi-agent learner: one policy shared by all agents, plus the algorithm's critics.

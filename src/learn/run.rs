@@ -514,6 +514,7 @@ pub fn parse_progress_line(line: &str) -> Option<ProgressRow> {
             team_advantage_corr: t(21)?,
             team_advantage_agreement: t(22)?,
             team_advantage_at_failures: t(23)?,
+            team_q_agreement: t(24)?,
         },
     })
 }
@@ -785,6 +786,7 @@ mod tests {
             team_advantage_corr: Some(0.125),
             team_advantage_agreement: Some(-0.5),
             team_advantage_at_failures: Some(1.5),
+            team_q_agreement: Some(0.75),
         };
         let row = ProgressRow { team, ..row };
         assert_eq!(parse_progress_line(&row.csv_line()).unwrap().team, team);
@@ -798,17 +800,24 @@ mod tests {
         let back = parse_progress_line(&old.join(",")).unwrap();
         assert_eq!((back.iteration, back.team), (3, Default::default()));
         assert!(parse_progress_line(&format!("{},x,,,", old.join(","))).is_none());
-        // Rows written before the agreement column, and with it but before the failure
-        // column (commit 33d2cad): the columns they have, the rest empty.
+        // Rows written before the agreement column, with it but before the failure column
+        // (commit 33d2cad), and before the Q_tot reference: the columns they have, the
+        // rest empty.
         let line = row.csv_line();
         let cells: Vec<&str> = line.split(',').collect();
         let before_agreement = crate::learn::TeamStats {
             team_advantage_agreement: None,
             team_advantage_at_failures: None,
+            team_q_agreement: None,
             ..team
         };
         let before_failures = crate::learn::TeamStats {
             team_advantage_at_failures: None,
+            team_q_agreement: None,
+            ..team
+        };
+        let before_q_agreement = crate::learn::TeamStats {
+            team_q_agreement: None,
             ..team
         };
         for (columns, expected) in [
@@ -816,6 +825,10 @@ mod tests {
             (
                 ProgressRow::CSV_COLUMNS_BEFORE_AGREEMENT + 1,
                 before_failures,
+            ),
+            (
+                ProgressRow::CSV_COLUMNS_BEFORE_Q_AGREEMENT,
+                before_q_agreement,
             ),
         ] {
             let back = parse_progress_line(&cells[..columns].join(",")).unwrap();

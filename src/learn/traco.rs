@@ -847,27 +847,26 @@ impl Learner for Traco {
 
         self.policy_changed();
 
-        // Log.
+        // Log. The domain's realised advantage, against which A^D and Q_tot are read.
+        let realised: Vec<f32> = ret_tot.iter().zip(&v_tot).map(|(r, v)| r - v).collect();
         stats.advantage_mean = mean(&adv);
         stats.explained_variance = explained_variance(&values, &ret);
         stats.team = TeamStats {
             team_explained_variance: (n > 0).then(|| explained_variance(&v_tot, &ret_tot)),
-            q_explained_variance: q_taken.map(|q| explained_variance(&q, &q_target)),
+            q_explained_variance: q_taken.as_ref().map(|q| explained_variance(q, &q_target)),
             team_advantage_scale: (caf && n > 0).then(|| {
                 let term: Vec<f32> = adv.iter().zip(&adv_s).map(|(a, s)| a - s).collect();
                 std_dev(&term) / std_dev(&adv_s).max(1e-12)
             }),
             team_advantage_corr: caf.then(|| correlation(&adv_d, &adv_s)).flatten(),
-            team_advantage_agreement: caf
-                .then(|| {
-                    let realised: Vec<f32> =
-                        ret_tot.iter().zip(&v_tot).map(|(r, v)| r - v).collect();
-                    correlation(&adv_d, &realised)
-                })
-                .flatten(),
+            team_advantage_agreement: caf.then(|| correlation(&adv_d, &realised)).flatten(),
             team_advantage_at_failures: caf
                 .then(|| failure_advantage(rollout, &batch, &adv_d))
                 .flatten(),
+            team_q_agreement: q_taken.as_ref().and_then(|q| {
+                let read: Vec<f32> = q.iter().zip(&v_tot).map(|(q, v)| q - v).collect();
+                correlation(&read, &realised)
+            }),
         };
         Ok(stats)
     }
