@@ -678,3 +678,50 @@ fn bench_train_prints_a_human_line_and_a_json_line() {
     assert!(share > 0.0 && share < 1.0);
     assert!(json["projected_seconds_1m_env_steps"].as_f64().unwrap() > 0.0);
 }
+
+/// `eval --end` chooses the episode end over the run's `[env] end_at_horizon`, and the report
+/// says which: under `horizon` the idle agents are cut at the horizon, under `reference`
+/// respawns stop there and the agents on the road drive on to their own step limit (a SUMO
+/// net: the synthetic track has no episode-end rule).
+#[test]
+fn eval_end_overrides_the_runs_episode_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run_dir = tmp.path().join("idle");
+    std::fs::create_dir(&run_dir).unwrap();
+    std::fs::write(
+        run_dir.join("config.toml"),
+        "[env]\nnet = \"intersection\"\nagents = 2\nhorizon = 30\nend_at_horizon = true\n",
+    )
+    .unwrap();
+    let r = run_dir.to_str().unwrap();
+    let length = |end: Option<&str>| {
+        let out = tmp
+            .path()
+            .join(format!("{}.json", end.unwrap_or("default")));
+        let mut args = vec!["eval", "--run", r, "--baseline", "idle", "--episodes", "1"];
+        args.extend(["--out", out.to_str().unwrap()]);
+        if let Some(e) = end {
+            args.extend(["--end", e]);
+        }
+        ok(&args);
+        let json = read_json(&out);
+        let length = json["results"][0]["per_episode"][0]["length"]
+            .as_u64()
+            .unwrap();
+        (json["episode_end"].as_str().unwrap().to_string(), length)
+    };
+    let (default_end, cut) = length(None);
+    assert_eq!((default_end.as_str(), cut), ("horizon", 30));
+    assert_eq!(length(Some("horizon")), ("horizon".to_string(), 30));
+    let (end, driven_on) = length(Some("reference"));
+    assert_eq!(end, "reference");
+    assert!(
+        driven_on > 30,
+        "the reference end cut the idle agents at {driven_on}"
+    );
+    assert!(
+        !run(&["eval", "--run", r, "--baseline", "idle", "--end", "later"])
+            .status
+            .success()
+    );
+}

@@ -50,6 +50,37 @@ pub struct EvalArgs {
     /// ./eval-<baseline>-s<seed>.json with --net).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// The episode end for this evaluation, instead of the run's `[env] end_at_horizon`:
+    /// `reference` (MetaDrive's: respawns stop at the horizon, the agents still driving go
+    /// on until they finish or reach their own step limit) or `horizon` (every agent still
+    /// driving is cut at the horizon). A run trained with `end_at_horizon = true` is
+    /// evaluated under the reference's rule with `--end reference`.
+    #[arg(long, value_enum)]
+    pub end: Option<EpisodeEnd>,
+}
+
+/// The episode-end rules `eval --end` chooses between.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EpisodeEnd {
+    Reference,
+    Horizon,
+}
+
+impl EpisodeEnd {
+    fn of(end_at_horizon: bool) -> Self {
+        if end_at_horizon {
+            Self::Horizon
+        } else {
+            Self::Reference
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Reference => "reference",
+            Self::Horizon => "horizon",
+        }
+    }
 }
 
 pub fn run(args: EvalArgs) -> anyhow::Result<()> {
@@ -102,18 +133,23 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     } else {
         args.agents.iter().copied().map(Some).collect()
     };
+    let end = args
+        .end
+        .unwrap_or(EpisodeEnd::of(config.env.end_at_horizon));
     let mut reports = Vec::new();
     for agents in counts {
         let mut spec = config.env_spec();
+        spec.end_at_horizon = end == EpisodeEnd::Horizon;
         if agents.is_some() {
             spec.agents = agents;
         }
         let shown = agents.or(config.env.agents);
         eprintln!(
-            "evaluating {tag} on {} with {} agents, {} episodes",
+            "evaluating {tag} on {} with {} agents, {} episodes, {} episode end",
             spec.source.short_name(),
             shown.map_or("the scenario's".to_string(), |a| a.to_string()),
-            args.episodes
+            args.episodes,
+            end.name()
         );
         let mut env = build_envs(&spec, 1)?.remove(0);
         let mut progress = EvalProgress::new(args.episodes);
@@ -152,6 +188,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         "checkpoint": checkpoint,
         "seed": args.seed,
         "episodes": args.episodes,
+        "episode_end": end.name(),
         "results": reports,
     });
     write_atomically(
