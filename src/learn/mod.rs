@@ -201,11 +201,12 @@ pub struct TeamStats {
     /// the ego ends, so a positive value says the team critic credits the actions that
     /// removed the ego (its neighbours drive on more freely).
     pub team_advantage_at_failures: Option<f64>,
-    /// TraCo: correlation of Q_tot(a_i) - V_tot, Q_tot's whole reading of the taken
-    /// action, with the same realised advantage: the reference for
-    /// `team_advantage_agreement` under the same returns' noise. Near it, A^D follows the
-    /// returns as far as Q_tot does; far above it, Q_tot tracks the outcomes but its
-    /// dependence on the agent's own action does not.
+    /// TraCo: correlation of Q_tot(a_i) - V_tot with the same realised advantage: the
+    /// reference for `team_advantage_agreement` under the same returns' noise. Near it, A^D
+    /// follows the returns as far as Q_tot does; A^D's agreement far below it says Q_tot
+    /// tracks the outcomes but its dependence on the agent's own action does not. Q_tot -
+    /// V_tot also holds the state-dependent gap between the two heads' targets (one-step
+    /// against lambda-return), which does not depend on the action.
     pub team_q_agreement: Option<f64>,
 }
 
