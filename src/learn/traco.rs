@@ -1338,7 +1338,23 @@ mod tests {
     /// with the paper's form it reads Q_tot at the taken action, so it moves with it.
     #[test]
     fn the_domain_return_counterfactual_credits_the_realised_outcome() {
-        let mut t = small(1);
+        // Standardised team targets with statistics far from (0, 1), so that reward units
+        // and the network's outputs differ.
+        let mut c = LearnConfig {
+            algorithm: AlgorithmName::Traco,
+            ..Default::default()
+        };
+        c.network.hidden = vec![16];
+        c.traco.team_value_norm = true;
+        tch::manual_seed(11);
+        let mut t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
+        t.nets
+            .team
+            .norm
+            .as_mut()
+            .unwrap()
+            .update(&[50.0, 400.0, -120.0, 900.0]);
+        assert!(t.nets.team.output_scale() > 10.0);
         let states: Vec<AgentState> = (0..3)
             .map(|k| state(vec![0.2 * k as f32, 0.5, 0.3], 2))
             .collect();
@@ -1355,6 +1371,27 @@ mod tests {
 
         t.config.traco.caf_outcome = CafOutcome::DomainReturn;
         let base = ad(&t, &taken, &ret);
+        // A^D = G_tot - Q_tot(s, clip(mu(o, z^-))), both in reward units.
+        let null_action = t
+            .nets
+            .actor
+            .mean(&Tensor::cat(&[obs.shallow_clone(), t.null_orders(3)], 1))
+            .clamp(-1.0, 1.0);
+        let q_null = to_vec(&tch::no_grad(|| {
+            t.nets
+                .team
+                .to_reward_units(&t.nets.team.q_tot(&features, &null_action, &domain))
+        }));
+        for (k, (a, (g, q))) in base
+            .iter()
+            .zip([3.0, -1.0, 10.0].iter().zip(&q_null))
+            .enumerate()
+        {
+            assert!(
+                (a - (g - q)).abs() < 1e-4,
+                "step {k}: {a} against {g} - {q}"
+            );
+        }
         assert_eq!(base, ad(&t, &swerved, &ret));
         let raised = ad(&t, &taken, &vector(&[3.0, 1.5, 10.0]));
         assert!(
