@@ -4,14 +4,14 @@
 # reference's episode end (toll-ref/, toll-baselines/, dret/, endprobe/). Run from the repository's root.
 R=docs/results
 S=$R/71cd75a
-echo "Intersection (300k, last checkpoint, 10 held-out episodes):"
+echo "Intersection (300k, last checkpoint, 10 held-out episodes):"; echo
 python3 $R/tables.py \
   "TraCo, A^D on the realised domain return=$S/dret/eval-traco-dret-s*-300k.json" \
   "TraCo (paper's A^D)=$R/0f5c5c8/g999/eval-traco-g999-s*-300k.json;$R/5d503b4/seeds34/eval-traco-g999-s*-300k.json" \
   "TraCo-nocaf=$R/0f5c5c8/g999/eval-traco-nocaf-g999-s*-300k.json;$R/5d503b4/seeds34/eval-traco-nocaf-g999-s*-300k.json" \
   "IPPO=$R/7b83058/gamma999/eval-ippo-g999-s*-300k.json;$R/5d503b4/seeds34/eval-ippo-g999-s*-300k.json"
 echo
-echo "Tollgate (10 held-out episodes, evaluated under the reference end unless the row says otherwise; 150k and 300k checkpoints):"
+echo "Tollgate (10 held-out episodes, evaluated under the reference end unless the row says otherwise; 150k and 300k checkpoints):"; echo
 python3 $R/tables.py \
   "TraCo s0, 300k=$S/toll-ref/eval-traco-s0-300k.json" \
   "TraCo-nocaf s0, 300k=$S/toll-ref/eval-traco-nocaf-s0-300k.json" \
