@@ -925,13 +925,19 @@ mod tests {
     }
 
     fn small(k: usize) -> Traco {
+        small_with(11, |c| c.traco.order_interval = k)
+    }
+
+    /// A TraCo learner with [16] networks on 3-value observations, its config changed by
+    /// `change`, built after `tch::manual_seed(seed)`.
+    fn small_with(seed: i64, change: impl FnOnce(&mut LearnConfig)) -> Traco {
         let mut c = LearnConfig {
             algorithm: AlgorithmName::Traco,
             ..Default::default()
         };
         c.network.hidden = vec![16];
-        c.traco.order_interval = k;
-        tch::manual_seed(11);
+        change(&mut c);
+        tch::manual_seed(seed);
         Traco::new(&c.resolve().unwrap(), 3).unwrap()
     }
 
@@ -1340,14 +1346,7 @@ mod tests {
     fn the_domain_return_counterfactual_credits_the_realised_outcome() {
         // Standardised team targets with statistics far from (0, 1), so that reward units
         // and the network's outputs differ.
-        let mut c = LearnConfig {
-            algorithm: AlgorithmName::Traco,
-            ..Default::default()
-        };
-        c.network.hidden = vec![16];
-        c.traco.team_value_norm = true;
-        tch::manual_seed(11);
-        let mut t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
+        let mut t = small_with(11, |c| c.traco.team_value_norm = true);
         t.nets
             .team
             .norm
@@ -1535,14 +1534,7 @@ mod tests {
     /// difference, so V_tot cancels from it.
     #[test]
     fn the_dueling_q_tot_is_v_tot_plus_the_head_and_its_loss_leaves_v_tot_alone() {
-        let mut c = LearnConfig {
-            algorithm: AlgorithmName::Traco,
-            ..Default::default()
-        };
-        c.network.hidden = vec![16];
-        c.traco.q_dueling = true;
-        tch::manual_seed(5);
-        let mut t = Traco::new(&c.resolve().unwrap(), 3).unwrap();
+        let mut t = small_with(5, |c| c.traco.q_dueling = true);
         let states = [state(vec![0.2, 0.4, 0.6], 2), state(vec![0.9, 0.1, 0.3], 0)];
         let refs: Vec<&AgentState> = states.iter().collect();
         let obs = t.obs(&refs);
