@@ -552,7 +552,7 @@ impl Traco {
         domain: &DomainPool,
         obs: &Tensor,
         taken: &Tensor,
-        ret_tot: &Tensor,
+        ret_tot: &[f32],
     ) -> (Tensor, Tensor) {
         let team = &self.nets.team;
         tch::no_grad(|| {
@@ -566,7 +566,7 @@ impl Traco {
                 .clamp(-1.0, 1.0);
             let outcome = match self.config.traco.caf_outcome {
                 CafOutcome::QTot => q_taken.shallow_clone(),
-                CafOutcome::DomainReturn => ret_tot.shallow_clone(),
+                CafOutcome::DomainReturn => vector(ret_tot),
             };
             (counterfactual_advantage(q, &outcome, &null_action), q_taken)
         })
@@ -759,8 +759,7 @@ impl Learner for Traco {
         // null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's units),
         // then standardised per minibatch by the PPO core.
         let (adv_d, q_taken) = if caf && n > 0 {
-            let (adv_d, q_taken) =
-                self.counterfactual(&features, &domain, &obs, &taken, &vector(&ret_tot));
+            let (adv_d, q_taken) = self.counterfactual(&features, &domain, &obs, &taken, &ret_tot);
             (to_vec(&adv_d), Some(to_vec(&q_taken)))
         } else {
             (vec![0.0; n], None)
@@ -1363,8 +1362,8 @@ mod tests {
         let features = tch::no_grad(|| t.nets.team.features(&obs, &domain));
         let taken = Tensor::of_slice(&[0.5f32, -0.2, -0.7, 0.9, 0.1, 0.1]).reshape(&[3, 2]);
         let swerved = -&taken;
-        let ret = vector(&[3.0, -1.0, 10.0]);
-        let ad = |t: &Traco, a: &Tensor, ret: &Tensor| {
+        let ret = [3.0, -1.0, 10.0];
+        let ad = |t: &Traco, a: &Tensor, ret: &[f32]| {
             to_vec(&t.counterfactual(&features, &domain, &obs, a, ret).0)
         };
 
@@ -1381,18 +1380,14 @@ mod tests {
                 .team
                 .to_reward_units(&t.nets.team.q_tot(&features, &null_action, &domain))
         }));
-        for (k, (a, (g, q))) in base
-            .iter()
-            .zip([3.0, -1.0, 10.0].iter().zip(&q_null))
-            .enumerate()
-        {
+        for (k, (a, (g, q))) in base.iter().zip(ret.iter().zip(&q_null)).enumerate() {
             assert!(
                 (a - (g - q)).abs() < 1e-4,
                 "step {k}: {a} against {g} - {q}"
             );
         }
         assert_eq!(base, ad(&t, &swerved, &ret));
-        let raised = ad(&t, &taken, &vector(&[3.0, 1.5, 10.0]));
+        let raised = ad(&t, &taken, &[3.0, 1.5, 10.0]);
         assert!(
             (raised[1] - base[1] - 2.5).abs() < 1e-5,
             "{base:?} -> {raised:?}"
@@ -1401,7 +1396,7 @@ mod tests {
 
         t.config.traco.caf_outcome = CafOutcome::QTot;
         let paper = ad(&t, &taken, &ret);
-        assert_eq!(paper, ad(&t, &taken, &vector(&[0.0, 0.0, 0.0])));
+        assert_eq!(paper, ad(&t, &taken, &[0.0; 3]));
         assert_ne!(paper, ad(&t, &swerved, &ret));
     }
 
