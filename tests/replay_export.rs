@@ -481,3 +481,22 @@ fn replay_without_a_display_says_what_to_do() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("xvfb-run"));
 }
+
+/// `replay` and `export-fcd` roll out the episodes `eval` measures by default: the
+/// reference's end, though the run trained with `end_at_horizon = true`.
+#[test]
+fn rollouts_use_the_reference_end_whatever_the_run_trained_with() {
+    let run = trained_run();
+    let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(config.contains("end_at_horizon = true"), "{config}");
+    let spec = traco_sumo::replay::RolloutSpec {
+        run: run.to_path_buf(),
+        checkpoint: None,
+        seed: 11,
+        agents: None,
+        episodes: 1,
+    };
+    let (_, _, _, env_config) = spec.resolve().unwrap();
+    assert!(!env_config.end_at_horizon);
+    assert_eq!(env_config.horizon, Some(40));
+}

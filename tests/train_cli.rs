@@ -684,7 +684,7 @@ fn bench_train_prints_a_human_line_and_a_json_line() {
 /// respawns stop there and the agents on the road drive on to their own step limit (a SUMO
 /// net: the synthetic track has no episode-end rule).
 #[test]
-fn eval_end_overrides_the_runs_episode_end() {
+fn eval_defaults_to_the_reference_end_and_end_overrides_it() {
     let tmp = tempfile::tempdir().unwrap();
     let run_dir = tmp.path().join("idle");
     std::fs::create_dir(&run_dir).unwrap();
@@ -710,15 +710,16 @@ fn eval_end_overrides_the_runs_episode_end() {
             .unwrap();
         (json["episode_end"].as_str().unwrap().to_string(), length)
     };
-    let (default_end, cut) = length(None);
-    assert_eq!((default_end.as_str(), cut), ("horizon", 30));
-    assert_eq!(length(Some("horizon")), ("horizon".to_string(), 30));
-    let (end, driven_on) = length(Some("reference"));
-    assert_eq!(end, "reference");
+    // The run trained under the horizon end; its evaluation still defaults to the
+    // reference's, under which the idle agents drive on past the horizon.
+    let (default_end, driven_on) = length(None);
+    assert_eq!(default_end, "reference");
     assert!(
         driven_on > 30,
-        "the reference end cut the idle agents at {driven_on}"
+        "the default end cut the idle agents at {driven_on}"
     );
+    assert_eq!(length(Some("reference")), (default_end, driven_on));
+    assert_eq!(length(Some("horizon")), ("horizon".to_string(), 30));
     assert!(
         !run(&["eval", "--run", r, "--baseline", "idle", "--end", "later"])
             .status

@@ -50,13 +50,13 @@ pub struct EvalArgs {
     /// ./eval-<baseline>-s<seed>.json with --net).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// The episode end for this evaluation, instead of the run's `[env] end_at_horizon`:
-    /// `reference` (MetaDrive's: respawns stop at the horizon, the agents still driving go
-    /// on until they finish or reach their own step limit) or `horizon` (every agent still
-    /// driving is cut at the horizon). A run trained with `end_at_horizon = true` is
-    /// evaluated under the reference's rule with `--end reference`.
-    #[arg(long, value_enum)]
-    pub end: Option<EpisodeEnd>,
+    /// The episode end of the evaluation episodes, whatever end the run trained with
+    /// (`[env] end_at_horizon`): `reference` (MetaDrive's: respawns stop at the horizon, the
+    /// agents still driving go on until they finish or reach their own step limit), the
+    /// rule of every reference number, or `horizon` (every agent still driving is cut at the
+    /// horizon: the evaluations made before 2026-12-22).
+    #[arg(long, value_enum, default_value = "reference")]
+    pub end: EpisodeEnd,
 }
 
 /// The episode-end rules `eval --end` chooses between.
@@ -67,14 +67,6 @@ pub enum EpisodeEnd {
 }
 
 impl EpisodeEnd {
-    fn of(end_at_horizon: bool) -> Self {
-        if end_at_horizon {
-            Self::Horizon
-        } else {
-            Self::Reference
-        }
-    }
-
     fn name(self) -> &'static str {
         match self {
             Self::Reference => "reference",
@@ -133,9 +125,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     } else {
         args.agents.iter().copied().map(Some).collect()
     };
-    let end = args
-        .end
-        .unwrap_or(EpisodeEnd::of(config.env.end_at_horizon));
+    let end = args.end;
     let mut reports = Vec::new();
     for agents in counts {
         let mut spec = config.env_spec();
