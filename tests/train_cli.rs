@@ -679,10 +679,10 @@ fn bench_train_prints_a_human_line_and_a_json_line() {
     assert!(json["projected_seconds_1m_env_steps"].as_f64().unwrap() > 0.0);
 }
 
-/// `eval --end` chooses the episode end over the run's `[env] end_at_horizon`, and the report
-/// says which: under `horizon` the idle agents are cut at the horizon, under `reference`
-/// respawns stop there and the agents on the road drive on to their own step limit (a SUMO
-/// net: the synthetic track has no episode-end rule).
+/// `eval` uses the reference's episode end whatever the run's `[env] end_at_horizon`, `--end`
+/// chooses another, and the report says which: under `horizon` the idle agents are cut at
+/// the horizon, under `reference` respawns stop there and the agents on the road drive on to
+/// their own step limit (a SUMO net: the synthetic track has no episode-end rule).
 #[test]
 fn eval_defaults_to_the_reference_end_and_end_overrides_it() {
     let tmp = tempfile::tempdir().unwrap();

@@ -125,11 +125,10 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     } else {
         args.agents.iter().copied().map(Some).collect()
     };
-    let end = args.end;
     let mut reports = Vec::new();
     for agents in counts {
-        let mut spec = config.env_spec();
-        spec.end_at_horizon = end == EpisodeEnd::Horizon;
+        let mut spec = config.evaluation_env_spec();
+        spec.end_at_horizon = args.end == EpisodeEnd::Horizon;
         if agents.is_some() {
             spec.agents = agents;
         }
@@ -139,7 +138,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             spec.source.short_name(),
             shown.map_or("the scenario's".to_string(), |a| a.to_string()),
             args.episodes,
-            end.name()
+            args.end.name()
         );
         let mut env = build_envs(&spec, 1)?.remove(0);
         let mut progress = EvalProgress::new(args.episodes);
@@ -178,7 +177,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         "checkpoint": checkpoint,
         "seed": args.seed,
         "episodes": args.episodes,
-        "episode_end": end.name(),
+        "episode_end": args.end.name(),
         "results": reports,
     });
     write_atomically(

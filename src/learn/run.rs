@@ -265,6 +265,17 @@ impl RunConfig {
         }
     }
 
+    /// The environment the run's policy is evaluated on (`eval`, `replay`, `export-fcd`): the
+    /// run's, under the reference's episode end whatever end it trained with
+    /// (`[env] end_at_horizon` is a training setting), so that evaluations compare with the
+    /// reference's numbers.
+    pub fn evaluation_env_spec(&self) -> EnvSpec {
+        EnvSpec {
+            end_at_horizon: false,
+            ..self.env_spec()
+        }
+    }
+
     /// The config as TOML (the run folder's `config.toml`).
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).expect("a RunConfig always serialises")

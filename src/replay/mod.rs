@@ -127,10 +127,7 @@ impl RolloutSpec {
             }
             None => dir.require_last_checkpoint()?,
         };
-        let mut spec = run_config.env_spec();
-        // The episodes `eval` measures by default: the reference's end, whatever end the
-        // run trained with (`[env] end_at_horizon`).
-        spec.end_at_horizon = false;
+        let mut spec = run_config.evaluation_env_spec();
         if self.agents.is_some() {
             spec.agents = self.agents;
         }
