@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use traco_sumo::experiment::grid::Grid;
-use traco_sumo::experiment::plan::CellKind;
+use traco_sumo::experiment::plan::{predates_episode_end, why_changed, CellKind};
 use traco_sumo::experiment::training_log::TrainingLog;
 use traco_sumo::learn::run::RunConfig;
 
@@ -215,6 +215,22 @@ fn cell_configs_name_their_algorithm_and_the_folders_made_before_still_match() {
             c.id,
             c.train_identity()
         );
+    }
+    // Those folders were trained under the old episode end (before commit 7b83058), which
+    // the tollgate's built-in config names since its episode end was decided: their state
+    // files carry `[end horizon]` (tools/identity_end.py), and so does each cell now. The
+    // identity as written then, without the end, matches no cell of now: it cannot tell
+    // which end its run trained with.
+    for c in plan.cells.iter().filter(|c| !c.is_baseline()) {
+        assert!(
+            c.train_identity().ends_with(" [end horizon]"),
+            "{}",
+            c.train_identity()
+        );
+        let then = identity_of(&c.id).replace(" [end horizon]", "");
+        assert!(predates_episode_end(&then), "{then}");
+        assert!(!c.is_same_training(&then), "{then}");
+        assert!(why_changed(&then).contains("7b83058"));
     }
     // Another seed's training is not this one.
     let ippo_s0 = plan.cell("tollgate-ippo-s0").unwrap();

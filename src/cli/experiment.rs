@@ -13,7 +13,7 @@ use clap::{Args, Subcommand, ValueEnum};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use traco_sumo::experiment::cell::{die_with_parent, CellLock, CellOutcome, CellRunner, CellState};
 use traco_sumo::experiment::grid::Grid;
-use traco_sumo::experiment::plan::{ExperimentDir, Plan};
+use traco_sumo::experiment::plan::{why_changed, ExperimentDir, Plan};
 use traco_sumo::experiment::report::{self, FigureCheckpoint};
 use traco_sumo::experiment::slurm::{self, SlurmOptions};
 use traco_sumo::experiment::status::{CellStatus, Snapshot};
@@ -171,9 +171,10 @@ fn plan_grid(grid_path: &Path, out: Option<&Path>) -> anyhow::Result<Plan> {
         if let Some(was) = &state.identity {
             if !c.is_same_training(was) && c.run_dir.join("config.toml").is_file() {
                 changed.push(format!(
-                    "  {}:\n    was: {was}\n    now: {}",
+                    "  {}:\n    was: {was}\n    now: {}{}",
                     c.id,
-                    c.train_identity()
+                    c.train_identity(),
+                    why_changed(was).replace("\n  ", "\n    ")
                 ));
             }
         }

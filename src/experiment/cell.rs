@@ -27,7 +27,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use serde::{Deserialize, Serialize};
 
-use super::plan::{Cell, CellKind, ExperimentDir};
+use super::plan::{self, Cell, CellKind, ExperimentDir};
 use super::training_log::TrainingLog;
 use super::{read_file, write_file, ExperimentError};
 use crate::learn::run::RunConfig;
@@ -352,6 +352,7 @@ impl<'a> CellRunner<'a> {
                     run: run.clone(),
                     was: was.clone(),
                     now: identity,
+                    why: plan::why_changed(was),
                 })
             }
             None if has_run => {
@@ -433,7 +434,7 @@ impl<'a> CellRunner<'a> {
             match best_checkpoint(&run)? {
                 Some((iteration, path)) => {
                     let key = format!(
-                        "iter-{iteration:06} episodes={} seed={} trained={}",
+                        "iter-{iteration:06} episodes={} seed={} trained={} {EVAL_END}",
                         cell.eval_episodes, cell.eval_seed, cell.steps
                     );
                     if self.eval_pending("best", &key) {
@@ -606,16 +607,21 @@ impl<'a> CellRunner<'a> {
     }
 }
 
+/// The episode end of a cell's evaluations, in its eval keys: `eval`'s default, the
+/// reference's (since commit d8911bd; an eval recorded without it ran under the end its run
+/// trained with, and is made again).
+const EVAL_END: &str = "end=reference";
+
 fn last_key(cell: &Cell) -> String {
     format!(
-        "last episodes={} seed={} trained={}",
+        "last episodes={} seed={} trained={} {EVAL_END}",
         cell.eval_episodes, cell.eval_seed, cell.steps
     )
 }
 
 fn baseline_key(cell: &Cell) -> String {
     format!(
-        "{} episodes={} seed={}",
+        "{} episodes={} seed={} {EVAL_END}",
         cell.variant, cell.eval_episodes, cell.eval_seed
     )
 }
@@ -623,7 +629,7 @@ fn baseline_key(cell: &Cell) -> String {
 fn generalisation_key(cell: &Cell) -> String {
     let g = cell.generalisation.as_ref();
     format!(
-        "agents={:?} episodes={} seed={} trained={}",
+        "agents={:?} episodes={} seed={} trained={} {EVAL_END}",
         g.map(|g| &g.agents),
         g.map_or(0, |g| g.episodes),
         g.map_or(0, |g| g.seed),

@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::plan::{fnv1a, Cell, CellKind, Plan};
+use super::plan::{config_hash, Cell, CellKind, Plan};
 use super::ExperimentError;
 use crate::env::factory::{net_stem, scenario_kind_of, SYNTHETIC};
 use crate::learn::run::{builtin_config_text, RunConfig};
@@ -484,7 +484,9 @@ impl Grid {
                             config_text: config.text,
                             config_hash_with_base_algorithm: config
                                 .text_with_base_algorithm
-                                .map(|t| fnv1a(t.as_bytes())),
+                                .as_deref()
+                                .map(config_hash),
+                            end_at_horizon: config.end_at_horizon,
                         },
                         entry,
                         steps,
@@ -598,6 +600,7 @@ impl Grid {
         if let Some(algorithm) = algorithm {
             config.learn.algorithm = algorithm.parse().expect("checked above");
         }
+        let end_at_horizon = config.env.end_at_horizon;
         config
             .resolve(&context)
             .map_err(|e| ExperimentError::GridInvalid {
@@ -611,6 +614,7 @@ impl Grid {
                 text: entry.config.as_ref().map(|_| base_text),
                 text_with_base_algorithm: None,
                 table,
+                end_at_horizon,
             });
         }
         let header = format!(
@@ -627,6 +631,7 @@ impl Grid {
             text_with_base_algorithm: (body_with_base_algorithm != body)
                 .then(|| format!("{header}{body_with_base_algorithm}")),
             table,
+            end_at_horizon,
         })
     }
 }
@@ -639,6 +644,8 @@ struct CellConfig {
     text_with_base_algorithm: Option<String>,
     /// The merged config (base + overrides), before the flags.
     table: toml::Table,
+    /// The episode end the cell trains with (`[env] end_at_horizon`, resolved).
+    end_at_horizon: bool,
 }
 
 /// The `config.toml` of a baseline cell's run folder: the merged config with what the
@@ -809,7 +816,7 @@ overrides = { learn = { traco = { order_interval = 2 } } }
             // another text, whose fingerprint is kept.
             let then = text.replace(&format!("[learn]\nalgorithm = \"{algorithm}\"\n\n"), "");
             assert_ne!(then, text);
-            assert_eq!(earlier, Some(fnv1a(then.as_bytes())), "{text}");
+            assert_eq!(earlier, Some(config_hash(&then)), "{text}");
         }
         // No overrides: no cell config, nothing to name, nothing of then to match.
         let bare = "name = \"b\"\nsteps = 10\nseeds = [0]\nalgorithms = [\"copo\"]\n\
@@ -823,6 +830,41 @@ overrides = { learn = { traco = { order_interval = 2 } } }
         let cell = plan.cell("synthetic-copo-s0").unwrap();
         assert!(cell.is_same_training(&cell.train_identity()));
         assert!(!cell.is_same_training(&cell.train_identity().replace("copo", "ippo")));
+    }
+
+    #[test]
+    fn the_episode_end_is_the_identitys_own_part() {
+        let cell_of = |env: &str| {
+            let text = GRID.replace(
+                "[overrides.learn.ppo]",
+                &format!("[overrides.env]\n{env}\n[overrides.learn.ppo]"),
+            );
+            let plan = Grid::from_toml_str(&text, "t.toml")
+                .unwrap()
+                .plan("t.toml", Path::new("exp"))
+                .unwrap();
+            plan.cell("synthetic-ippo-s0").unwrap().clone()
+        };
+        let identity_of = |env: &str| cell_of(env).train_identity();
+        let default = identity_of("");
+        assert!(default.ends_with(" [end reference]"), "{default}");
+        // Naming the default end is the same training; the other end is another one, whose
+        // config fingerprint (the text without the end's line) is the same.
+        assert_eq!(identity_of("end_at_horizon = false"), default);
+        let horizon = identity_of("end_at_horizon = true");
+        assert_eq!(
+            horizon,
+            default.replace(" [end reference]", " [end horizon]"),
+            "{default}"
+        );
+        let cell = cell_of("");
+        assert!(cell.is_same_training(&default));
+        assert!(!cell.is_same_training(&horizon));
+        // An identity of before the end was named fits neither end.
+        let then = default.replace(" [end reference]", "");
+        assert!(!cell.is_same_training(&then));
+        assert!(super::super::plan::why_changed(&then).contains("unknown"));
+        assert_eq!(super::super::plan::why_changed(&default), "");
     }
 
     #[test]

@@ -76,7 +76,7 @@ pub enum ExperimentError {
     /// now asks for: continuing it would mix two experiments.
     #[error(
         "cell {cell} was started with another train command or config than the grid now \
-         gives:\n  was: {was}\n  now: {now}\nchoose another --out for the changed grid, or \
+         gives:\n  was: {was}\n  now: {now}{why}\nchoose another --out for the changed grid, or \
          delete {run} to start the cell afresh"
     )]
     CellChanged {
@@ -84,6 +84,8 @@ pub enum ExperimentError {
         run: PathBuf,
         was: String,
         now: String,
+        /// [`plan::why_changed`](crate::experiment::plan::why_changed) of `was`.
+        why: &'static str,
     },
     /// A command of the cell failed; its output is in the cell's log.
     #[error("cell {cell}: `{command}` failed ({status}); its output is in {log}")]

@@ -26,6 +26,11 @@ pub enum CellKind {
         /// when it differs: a folder started then is the same training and resumes.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         config_hash_with_base_algorithm: Option<u64>,
+        /// The episode end the cell trains with (`[env] end_at_horizon` resolved): part of
+        /// the identity, since a config that does not name it trains with the code's
+        /// default, which changed once (commit 7b83058).
+        #[serde(default)]
+        end_at_horizon: bool,
     },
     /// `eval --baseline NAME` in a run folder holding only `config.toml`.
     Baseline {
@@ -164,13 +169,11 @@ impl Cell {
     }
 
     /// What identifies the training, independent of how the folders are spelled: net,
-    /// algorithm, seed, agents, envs and the config's text (the step budget may grow: the
-    /// cell then resumes).
+    /// algorithm, seed, agents, envs, the config's text and the episode end it trains with
+    /// (the step budget may grow: the cell then resumes).
     pub fn train_identity(&self) -> String {
         let config_hash = match &self.kind {
-            CellKind::Train { config_text, .. } => {
-                config_text.as_ref().map(|t| fnv1a(t.as_bytes()))
-            }
+            CellKind::Train { config_text, .. } => config_text.as_deref().map(config_hash),
             CellKind::Baseline { .. } => None,
         };
         self.identity_with(config_hash)
@@ -201,12 +204,21 @@ impl Cell {
             s.push_str(&format!(" --envs {e}"));
         }
         match &self.kind {
-            CellKind::Train { algorithm, .. } => {
+            CellKind::Train {
+                algorithm,
+                end_at_horizon,
+                ..
+            } => {
                 let config = match config_hash {
                     Some(h) => format!("config {h:016x}"),
                     None => "built-in config".to_string(),
                 };
-                format!("train --algo {algorithm} {s} [{config}]")
+                let end = if *end_at_horizon {
+                    "horizon"
+                } else {
+                    "reference"
+                };
+                format!("train --algo {algorithm} {s} [{config}] [end {end}]")
             }
             CellKind::Baseline { baseline, config } => {
                 format!(
@@ -259,6 +271,37 @@ impl Cell {
         c.extend(baseline_flags.iter().cloned());
         c
     }
+}
+
+/// A training identity written before identities named the episode end (commit 7b83058
+/// made the reference's end the default without changing any config text, so such an
+/// identity does not tell which end its run trained with): never the same training as a
+/// cell of now.
+pub fn predates_episode_end(identity: &str) -> bool {
+    identity.starts_with("train ") && !identity.contains(" [end ")
+}
+
+/// What a changed cell's message adds about its identity of then (empty, or why an
+/// identity that predates the episode end cannot match).
+pub fn why_changed(was: &str) -> &'static str {
+    if predates_episode_end(was) {
+        "\n  (the identity of then predates identities naming the episode end, commit 7b83058: \
+         which end its run trained with is unknown, so it is not continued)"
+    } else {
+        ""
+    }
+}
+
+/// The fingerprint of a cell config's text in its identity: the text without its
+/// `end_at_horizon` line, since the identity names the end itself (`[end ...]`). So a
+/// config that comes to name the end its cells trained with anyway (the tollgate's
+/// built-in since it names the old end) keeps their identity.
+pub fn config_hash(text: &str) -> u64 {
+    let without_end: String = text
+        .split_inclusive('\n')
+        .filter(|line| !line.trim_start().starts_with("end_at_horizon"))
+        .collect();
+    fnv1a(without_end.as_bytes())
 }
 
 /// FNV-1a, 64 bits: a stable fingerprint of config texts in state files.
