@@ -45,8 +45,11 @@ pub fn best_kernel_for_this_cpu() -> Option<&'static str> {
     None
 }
 
-/// True when OpenBLAS's `kernel` is one of its pre-AVX2 generic families although the CPU
-/// has AVX2: the sign of an unknown CPU model.
+/// True when OpenBLAS's `kernel` is below what the CPU runs: one of its pre-AVX2 generic
+/// families although the CPU has AVX2 (an unknown Intel model), or an AVX2 family (`Haswell`,
+/// `Zen`) on a CPU with AVX-512 (an AMD Zen 4 or 5 that 0.3.21 does not map to its AVX-512
+/// kernels; later OpenBLAS versions run them with the SkylakeX kernels, OpenBLAS pull request
+/// 4303); measured on a Zen 5 (family 26) in docs/benchmarks.md.
 pub fn is_fallback(kernel: &str, best: &str) -> bool {
     const OLD: [&str; 6] = [
         "Prescott",
@@ -56,8 +59,12 @@ pub fn is_fallback(kernel: &str, best: &str) -> bool {
         "Nehalem",
         "Katmai",
     ];
+    const AVX2: [&str; 2] = ["Haswell", "Zen"];
     let kernel = kernel.trim();
-    OLD.iter().any(|k| k.eq_ignore_ascii_case(kernel)) && !best.eq_ignore_ascii_case(kernel)
+    let generic = OLD.iter().any(|k| k.eq_ignore_ascii_case(kernel));
+    let avx2_on_avx512 = best.eq_ignore_ascii_case("SkylakeX")
+        && AVX2.iter().any(|k| k.eq_ignore_ascii_case(kernel));
+    (generic || avx2_on_avx512) && !best.eq_ignore_ascii_case(kernel)
 }
 
 /// Restarts the current program with `OPENBLAS_CORETYPE` set to the best kernel for this CPU
@@ -115,12 +122,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn generic_kernels_count_as_a_fallback_only_below_the_cpu() {
+    fn kernels_count_as_a_fallback_only_below_the_cpu() {
         assert!(is_fallback("Prescott", "SkylakeX"));
         assert!(is_fallback("NEHALEM ", "Haswell"));
         assert!(!is_fallback("Cooperlake", "SkylakeX"));
         assert!(!is_fallback("Haswell", "Haswell"));
         assert!(!is_fallback("Zen", "Haswell"));
+        // An AVX2 kernel on an AVX-512 CPU (Debian's 0.3.21 on a Zen 5).
+        assert!(is_fallback("Haswell", "SkylakeX"));
+        assert!(is_fallback("Zen", "SkylakeX"));
+        assert!(!is_fallback("SkylakeX", "SkylakeX"));
     }
 
     /// The test binary links libtorch, hence OpenBLAS: its kernel name must be readable.
