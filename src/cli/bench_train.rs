@@ -97,7 +97,7 @@ pub fn run_bench_train(mut args: BenchTrainArgs) -> anyhow::Result<()> {
                 "sampling then updates"
             },
             args.warmup,
-            traco_sumo::learn::blas::current_kernel().unwrap_or_else(|| "none".into())
+            traco_sumo::learn::blas::kernel_report()
         );
         let t = trainer.bench(args.warmup, steps, &mut |_| {})?;
         let alive = t.agent_steps as f64 / t.env_steps.max(1) as f64;

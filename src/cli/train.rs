@@ -128,13 +128,16 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         None => start(&args)?,
     };
     let root = session.dir.root().to_path_buf();
+    // The kernel is said because it changes the rounding: a run is reproduced bit for bit
+    // only with the kernel it trained with (docs/benchmarks.md).
     eprintln!(
-        "training {} on {} in {} ({} of {} env steps done)",
+        "training {} on {} in {} ({} of {} env steps done), OpenBLAS kernel {}",
         session.config.learn.algorithm,
         session.config.env_spec().source.short_name(),
         root.display(),
         session.env_steps(),
-        session.config.run.steps
+        session.config.run.steps,
+        traco_sumo::learn::blas::kernel_report()
     );
     let mut progress = Progress::new(session.config.run.steps, session.env_steps());
     let mut team_watch = team_critic_watch(&session.config.learn);

@@ -45,11 +45,8 @@ pub fn best_kernel_for_this_cpu() -> Option<&'static str> {
     None
 }
 
-/// True when OpenBLAS's `kernel` is below what the CPU runs: one of its pre-AVX2 generic
-/// families although the CPU has AVX2 (an unknown Intel model), or an AVX2 family (`Haswell`,
-/// `Zen`) on a CPU with AVX-512 (an AMD Zen 4 or 5 that 0.3.21 does not map to its AVX-512
-/// kernels; later OpenBLAS versions run them with the SkylakeX kernels, OpenBLAS pull request
-/// 4303); measured on a Zen 5 (family 26) in docs/benchmarks.md.
+/// True when OpenBLAS's `kernel` is one of its pre-AVX2 generic families although the CPU
+/// has AVX2: the sign of an unknown CPU model.
 pub fn is_fallback(kernel: &str, best: &str) -> bool {
     const OLD: [&str; 6] = [
         "Prescott",
@@ -59,12 +56,8 @@ pub fn is_fallback(kernel: &str, best: &str) -> bool {
         "Nehalem",
         "Katmai",
     ];
-    const AVX2: [&str; 2] = ["Haswell", "Zen"];
     let kernel = kernel.trim();
-    let generic = OLD.iter().any(|k| k.eq_ignore_ascii_case(kernel));
-    let avx2_on_avx512 = best.eq_ignore_ascii_case("SkylakeX")
-        && AVX2.iter().any(|k| k.eq_ignore_ascii_case(kernel));
-    (generic || avx2_on_avx512) && !best.eq_ignore_ascii_case(kernel)
+    OLD.iter().any(|k| k.eq_ignore_ascii_case(kernel)) && !best.eq_ignore_ascii_case(kernel)
 }
 
 /// Restarts the current program with `OPENBLAS_CORETYPE` set to the best kernel for this CPU
@@ -98,6 +91,32 @@ pub fn reexec_with_fast_kernel() {
     }
 }
 
+/// The kernel in use, for a run's log: its name, and when `OPENBLAS_CORETYPE` forces an
+/// AVX2 kernel (`Haswell`, `Zen`) on a CPU with AVX-512, that the variable costs speed. Some
+/// hosts set `OPENBLAS_CORETYPE=Haswell` in every process's environment: on an AMD Zen 5,
+/// where OpenBLAS picks Cooperlake's kernels by itself, SkylakeX's made the updates 1.4-1.5x
+/// faster than Haswell's (docs/benchmarks.md). The user's choice is still kept.
+pub fn kernel_report() -> String {
+    let Some(kernel) = current_kernel() else {
+        return "none".into();
+    };
+    let forced = std::env::var(CORETYPE_VAR).ok();
+    match (forced, best_kernel_for_this_cpu()) {
+        (Some(var), Some(best)) if is_avx2_on_avx512(&kernel, best) => format!(
+            "{kernel} ({CORETYPE_VAR}={var} is set; this CPU runs the faster {best} kernels: \
+             unset it unless it is on purpose)"
+        ),
+        _ => kernel,
+    }
+}
+
+/// True when `kernel` is an AVX2 family although the CPU runs the AVX-512 ones (`best`).
+pub fn is_avx2_on_avx512(kernel: &str, best: &str) -> bool {
+    const AVX2: [&str; 2] = ["Haswell", "Zen"];
+    best.eq_ignore_ascii_case("SkylakeX")
+        && AVX2.iter().any(|k| k.eq_ignore_ascii_case(kernel.trim()))
+}
+
 /// Caps OpenBLAS's own thread pool at `threads`.
 ///
 /// On Debian libtorch does its matrix products in OpenBLAS (pthread build), which sizes its
@@ -122,16 +141,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn kernels_count_as_a_fallback_only_below_the_cpu() {
+    fn generic_kernels_count_as_a_fallback_only_below_the_cpu() {
         assert!(is_fallback("Prescott", "SkylakeX"));
         assert!(is_fallback("NEHALEM ", "Haswell"));
         assert!(!is_fallback("Cooperlake", "SkylakeX"));
         assert!(!is_fallback("Haswell", "Haswell"));
         assert!(!is_fallback("Zen", "Haswell"));
-        // An AVX2 kernel on an AVX-512 CPU (Debian's 0.3.21 on a Zen 5).
-        assert!(is_fallback("Haswell", "SkylakeX"));
-        assert!(is_fallback("Zen", "SkylakeX"));
-        assert!(!is_fallback("SkylakeX", "SkylakeX"));
+        // An AVX2 kernel on an AVX-512 CPU is not a fallback (OpenBLAS picked it only if
+        // told to), but the run's log says what it costs.
+        assert!(!is_fallback("Haswell", "SkylakeX"));
+        assert!(is_avx2_on_avx512("Haswell", "SkylakeX"));
+        assert!(is_avx2_on_avx512("zen ", "SkylakeX"));
+        assert!(!is_avx2_on_avx512("Cooperlake", "SkylakeX"));
+        assert!(!is_avx2_on_avx512("Haswell", "Haswell"));
     }
 
     /// The test binary links libtorch, hence OpenBLAS: its kernel name must be readable.
