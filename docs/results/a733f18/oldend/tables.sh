@@ -8,6 +8,7 @@ T=$R/71cd75a
 echo "Tollgate, 300k env steps, last checkpoint, 10 held-out episodes, evaluated under the reference's end:"; echo
 python3 $R/tables.py \
   "TraCo, trained under the old end=$S/eval-traco-s*-300k-refend.json" \
+  "TraCo-nocaf, trained under the old end=$S/eval-traco-nocaf-s*-300k-refend.json" \
   "IPPO, trained under the old end=$S/eval-ippo-s*-300k-refend.json" \
   "TraCo, trained under the reference's end=$T/toll-ref/eval-traco-s0-300k.json" \
   "TraCo-nocaf, trained under the reference's end=$T/toll-ref/eval-traco-nocaf-s0-300k.json" \
@@ -17,9 +18,10 @@ python3 $R/tables.py \
   "cruise:4=$T/toll-baselines/eval-tollgate-cruise-4.json" \
   "yield:4=$T/toll-baselines/eval-tollgate-yield-4.json"
 echo
-echo "The same runs' 150k checkpoints (iteration 300), evaluated under the reference's end (seed 0: 71cd75a/endprobe, the same run to 150k):"; echo
+echo "The same runs' 150k checkpoints (iteration 300), evaluated under the reference's end:"; echo
 python3 $R/tables.py \
-  "TraCo, trained under the old end=$S/eval-traco-s*-150k-refend.json;$T/endprobe/eval-traco-oldend-s0-150k-refend.json" \
+  "TraCo, trained under the old end=$S/eval-traco-s*-150k-refend.json" \
+  "TraCo-nocaf, trained under the old end=$S/eval-traco-nocaf-s*-150k-refend.json" \
   "IPPO, trained under the old end=$S/eval-ippo-s*-150k-refend.json"
 echo
 echo "TraCo seeds 1 and 2 (old-end training) along the run, under the reference's end (success, then safety):"; echo
