@@ -299,7 +299,10 @@ pub fn why_changed(was: &str) -> &'static str {
 pub fn config_hash(text: &str) -> u64 {
     let without_end: String = text
         .split_inclusive('\n')
-        .filter(|line| !line.trim_start().starts_with("end_at_horizon"))
+        .filter(|line| {
+            let key = line.split('=').next().unwrap_or_default().trim();
+            key != "end_at_horizon"
+        })
         .collect();
     fnv1a(without_end.as_bytes())
 }
