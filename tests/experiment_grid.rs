@@ -232,6 +232,19 @@ fn cell_configs_name_their_algorithm_and_the_folders_made_before_still_match() {
         assert!(!c.is_same_training(&then), "{then}");
         assert!(why_changed(&then).contains("7b83058"));
     }
+    // The baselines too: their run folders' config names the old end now, which `eval`
+    // ignores (it scores under the reference's end), so their identity leaves it out.
+    let baselines: Vec<_> = plan.cells.iter().filter(|c| c.is_baseline()).collect();
+    assert_eq!(baselines.len(), 4);
+    for c in baselines {
+        let was = identity_of(&c.id);
+        assert!(
+            c.is_same_training(&was),
+            "{}: was {was}, now {}",
+            c.id,
+            c.train_identity()
+        );
+    }
     // Another seed's training is not this one.
     let ippo_s0 = plan.cell("tollgate-ippo-s0").unwrap();
     assert!(!ippo_s0.is_same_training(&identity_of("tollgate-ippo-s1")));

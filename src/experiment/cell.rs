@@ -235,6 +235,22 @@ impl<'a> CellRunner<'a> {
                 lock: lock_path,
             });
         };
+        if let CellKind::Train {
+            end_at_horizon: None,
+            ..
+        } = &cell.kind
+        {
+            return Err(ExperimentError::Cell {
+                cell: cell.id.clone(),
+                message: format!(
+                    "{} was written before plans recorded each cell's episode end; run \
+                     `traco-sumo experiment run GRID --out {}` (or `experiment submit`) once to \
+                     plan it again",
+                    dir.plan_path().display(),
+                    exp.display()
+                ),
+            });
+        }
         let state_path = dir.state_path(&cell.id);
         let state = CellState::load(&state_path)?;
         if state.done && !Self::needs_work(cell, &state) {
@@ -608,8 +624,8 @@ impl<'a> CellRunner<'a> {
 }
 
 /// The episode end of a cell's evaluations, in its eval keys: `eval`'s default, the
-/// reference's (since commit d8911bd; an eval recorded without it ran under the end its run
-/// trained with, and is made again).
+/// reference's since commit d8911bd. An eval recorded without it may have run under the end
+/// its run trained with (before d8911bd), so it is made again.
 const EVAL_END: &str = "end=reference";
 
 fn last_key(cell: &Cell) -> String {

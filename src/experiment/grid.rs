@@ -486,7 +486,7 @@ impl Grid {
                                 .text_with_base_algorithm
                                 .as_deref()
                                 .map(config_hash),
-                            end_at_horizon: config.end_at_horizon,
+                            end_at_horizon: Some(config.end_at_horizon),
                         },
                         entry,
                         steps,
@@ -835,10 +835,14 @@ overrides = { learn = { traco = { order_interval = 2 } } }
     #[test]
     fn the_episode_end_is_the_identitys_own_part() {
         let cell_of = |env: &str| {
-            let text = GRID.replace(
-                "[overrides.learn.ppo]",
-                &format!("[overrides.env]\n{env}\n[overrides.learn.ppo]"),
-            );
+            let text = if env.is_empty() {
+                GRID.to_string()
+            } else {
+                GRID.replace(
+                    "[overrides.learn.ppo]",
+                    &format!("[overrides.env]\n{env}\n[overrides.learn.ppo]"),
+                )
+            };
             let plan = Grid::from_toml_str(&text, "t.toml")
                 .unwrap()
                 .plan("t.toml", Path::new("exp"))
@@ -865,6 +869,62 @@ overrides = { learn = { traco = { order_interval = 2 } } }
         assert!(!cell.is_same_training(&then));
         assert!(super::super::plan::why_changed(&then).contains("unknown"));
         assert_eq!(super::super::plan::why_changed(&default), "");
+    }
+
+    #[test]
+    fn a_cell_planned_before_plans_recorded_the_end_is_not_run() {
+        let plan = Grid::from_toml_str(GRID, "t.toml")
+            .unwrap()
+            .plan("t.toml", Path::new("exp"))
+            .unwrap();
+        // A plan.json of before: its training cells lack the field.
+        let mut json: serde_json::Value = serde_json::to_value(&plan).unwrap();
+        for cell in json["cells"].as_array_mut().unwrap() {
+            cell["kind"].as_object_mut().unwrap().remove("end_at_horizon");
+        }
+        let old: Plan = serde_json::from_value(json).unwrap();
+        let cell = old.cell("synthetic-ippo-s0").unwrap();
+        assert!(cell.train_identity().ends_with(" [end unknown]"));
+        assert!(!cell.is_same_training(&plan.cell("synthetic-ippo-s0").unwrap().train_identity()));
+        let exp = tempfile::tempdir().unwrap();
+        let err = super::super::cell::CellRunner::run(exp.path(), cell, Path::new("/bin/false"))
+            .expect_err("refused")
+            .to_string();
+        assert!(err.contains("plan it again"), "{err}");
+        // Nothing was started: no state file.
+        assert!(!exp.path().join("state/synthetic-ippo-s0.json").exists());
+    }
+
+    #[test]
+    fn the_config_fingerprint_is_the_text_without_the_end() {
+        use super::super::plan::{config_hash, fnv1a};
+        // Wherever `[env]` falls, and whether the end's line is its only entry or not, the
+        // fingerprint is that of the text TOML writes without the key.
+        for body in [
+            "[env]\nend_at_horizon = true\n\n[learn]\nalgorithm = \"ippo\"\n",
+            "[a]\nx = 1\n\n[env]\nend_at_horizon = true\n\n[learn]\ny = 2\n",
+            "[a]\nx = 1\n\n[env]\nend_at_horizon = false\n",
+            "[env]\nagents = 4\nend_at_horizon = true\nhorizon = 9\n\n[learn]\ny = 2\n",
+        ] {
+            let mut table: toml::Table = toml::from_str(body).unwrap();
+            assert_eq!(
+                toml::to_string(&table).unwrap(),
+                body,
+                "the body is TOML's own"
+            );
+            let env = table.get_mut("env").unwrap().as_table_mut().unwrap();
+            env.remove("end_at_horizon");
+            if env.is_empty() {
+                table.remove("env");
+            }
+            let without = toml::to_string(&table).unwrap();
+            let header = "# a header line\n";
+            assert_eq!(
+                config_hash(&format!("{header}{body}")),
+                fnv1a(format!("{header}{without}").as_bytes()),
+                "{body:?} -> {without:?}"
+            );
+        }
     }
 
     #[test]

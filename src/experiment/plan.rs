@@ -28,9 +28,10 @@ pub enum CellKind {
         config_hash_with_base_algorithm: Option<u64>,
         /// The episode end the cell trains with (`[env] end_at_horizon` resolved): part of
         /// the identity, since a config that does not name it trains with the code's
-        /// default, which changed once (commit 7b83058).
+        /// default, which changed once (commit 7b83058). `None` in a `plan.json` written
+        /// before plans recorded it: such a cell is not run (re-plan from the grid).
         #[serde(default)]
-        end_at_horizon: bool,
+        end_at_horizon: Option<bool>,
     },
     /// `eval --baseline NAME` in a run folder holding only `config.toml`.
     Baseline {
@@ -213,17 +214,19 @@ impl Cell {
                     Some(h) => format!("config {h:016x}"),
                     None => "built-in config".to_string(),
                 };
-                let end = if *end_at_horizon {
-                    "horizon"
-                } else {
-                    "reference"
+                let end = match end_at_horizon {
+                    Some(true) => "horizon",
+                    Some(false) => "reference",
+                    None => "unknown",
                 };
                 format!("train --algo {algorithm} {s} [{config}] [end {end}]")
             }
             CellKind::Baseline { baseline, config } => {
+                // `eval` scores under the reference's end whatever the config says, so the
+                // end's line is left out here too.
                 format!(
                     "baseline {baseline} {s} [config {:016x}]",
-                    fnv1a(config.as_bytes())
+                    self::config_hash(config)
                 )
             }
         }
@@ -292,19 +295,32 @@ pub fn why_changed(was: &str) -> &'static str {
     }
 }
 
-/// The fingerprint of a cell config's text in its identity: the text without its
-/// `end_at_horizon` line, since the identity names the end itself (`[end ...]`). So a
-/// config that comes to name the end its cells trained with anyway (the tollgate's
-/// built-in since it names the old end) keeps their identity.
+/// The fingerprint of a config's text in an identity: the text without its
+/// `end_at_horizon` line (and without an `[env]` header that line leaves empty), since a
+/// training identity names the end itself (`[end ...]`). So a config that comes to name the
+/// end its cells trained with anyway (the tollgate's built-in since it names the old end)
+/// keeps their identity.
 pub fn config_hash(text: &str) -> u64 {
-    let without_end: String = text
+    let mut lines: Vec<&str> = text
         .split_inclusive('\n')
-        .filter(|line| {
-            let key = line.split('=').next().unwrap_or_default().trim();
-            key != "end_at_horizon"
-        })
+        .filter(|line| line.split('=').next().unwrap_or_default().trim() != "end_at_horizon")
         .collect();
-    fnv1a(without_end.as_bytes())
+    // An `[env]` table left empty goes with the blank line that separated it from its
+    // neighbour, as TOML writes a table that is not there.
+    if let Some(i) = lines.iter().position(|l| l.trim() == "[env]") {
+        let next = lines.get(i + 1).map(|l| l.trim());
+        if next.is_none_or(|n| n.is_empty() || n.starts_with('[')) {
+            let mut from = i;
+            let mut to = i + 1;
+            if next == Some("") {
+                to += 1;
+            } else if i > 0 && lines[i - 1].trim().is_empty() {
+                from -= 1;
+            }
+            lines.drain(from..to.min(lines.len()));
+        }
+    }
+    fnv1a(lines.concat().as_bytes())
 }
 
 /// FNV-1a, 64 bits: a stable fingerprint of config texts in state files.

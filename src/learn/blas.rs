@@ -91,8 +91,9 @@ pub fn reexec_with_fast_kernel() {
     }
 }
 
-/// The kernel in use, for a run's log: its name, and when `OPENBLAS_CORETYPE` forces an
-/// AVX2 kernel (`Haswell`, `Zen`) on a CPU with AVX-512, that the variable costs speed. Some
+/// The kernel in use, for a run's log: its name, and when `OPENBLAS_CORETYPE` forces a
+/// kernel below the CPU's (an AVX2 one on a CPU with AVX-512, or a generic one), that the
+/// variable costs speed. Some
 /// hosts set `OPENBLAS_CORETYPE=Haswell` in every process's environment: on an AMD Zen 5,
 /// where OpenBLAS picks Cooperlake's kernels by itself, SkylakeX's made the updates 1.4-1.5x
 /// faster than Haswell's (docs/benchmarks.md). The user's choice is still kept.
@@ -102,10 +103,14 @@ pub fn kernel_report() -> String {
     };
     let forced = std::env::var(CORETYPE_VAR).ok();
     match (forced, best_kernel_for_this_cpu()) {
-        (Some(var), Some(best)) if is_avx2_on_avx512(&kernel, best) => format!(
-            "{kernel} ({CORETYPE_VAR}={var} is set; this CPU runs the faster {best} kernels: \
+        (Some(var), Some(best))
+            if is_avx2_on_avx512(&kernel, best) || is_fallback(&kernel, best) =>
+        {
+            format!(
+                "{kernel} ({CORETYPE_VAR}={var} is set; this CPU runs the faster {best} kernels: \
              unset it unless it is on purpose)"
-        ),
+            )
+        }
         _ => kernel,
     }
 }
