@@ -199,7 +199,10 @@ fn cell_configs_name_their_algorithm_and_the_folders_made_before_still_match() {
             serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
         state["identity"].as_str().unwrap().to_string()
     };
-    for c in plan.cells.iter().filter(|c| !c.is_baseline()) {
+    // The baselines match too: their run folders' config names the old end now, which
+    // `eval` ignores (it scores under the reference's end), so their identity leaves it out.
+    assert_eq!(plan.cells.iter().filter(|c| c.is_baseline()).count(), 4);
+    for c in &plan.cells {
         let was = identity_of(&c.id);
         assert!(
             c.is_same_training(&was),
@@ -207,6 +210,9 @@ fn cell_configs_name_their_algorithm_and_the_folders_made_before_still_match() {
             c.id,
             c.train_identity()
         );
+        if c.is_baseline() {
+            continue;
+        }
         // TraCo's cell config is the text of then (the base names traco); the others are not.
         assert_eq!(
             was == c.train_identity(),
@@ -231,19 +237,6 @@ fn cell_configs_name_their_algorithm_and_the_folders_made_before_still_match() {
         assert!(predates_episode_end(&then), "{then}");
         assert!(!c.is_same_training(&then), "{then}");
         assert!(why_changed(&then).contains("7b83058"));
-    }
-    // The baselines too: their run folders' config names the old end now, which `eval`
-    // ignores (it scores under the reference's end), so their identity leaves it out.
-    let baselines: Vec<_> = plan.cells.iter().filter(|c| c.is_baseline()).collect();
-    assert_eq!(baselines.len(), 4);
-    for c in baselines {
-        let was = identity_of(&c.id);
-        assert!(
-            c.is_same_training(&was),
-            "{}: was {was}, now {}",
-            c.id,
-            c.train_identity()
-        );
     }
     // Another seed's training is not this one.
     let ippo_s0 = plan.cell("tollgate-ippo-s0").unwrap();

@@ -880,7 +880,10 @@ overrides = { learn = { traco = { order_interval = 2 } } }
         // A plan.json of before: its training cells lack the field.
         let mut json: serde_json::Value = serde_json::to_value(&plan).unwrap();
         for cell in json["cells"].as_array_mut().unwrap() {
-            cell["kind"].as_object_mut().unwrap().remove("end_at_horizon");
+            cell["kind"]
+                .as_object_mut()
+                .unwrap()
+                .remove("end_at_horizon");
         }
         let old: Plan = serde_json::from_value(json).unwrap();
         let cell = old.cell("synthetic-ippo-s0").unwrap();
