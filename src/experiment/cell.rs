@@ -27,7 +27,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use serde::{Deserialize, Serialize};
 
-use super::plan::{self, Cell, CellKind, ExperimentDir};
+use super::plan::{Cell, CellKind, ExperimentDir};
 use super::training_log::TrainingLog;
 use super::{read_file, write_file, ExperimentError};
 use crate::learn::run::RunConfig;
@@ -368,7 +368,6 @@ impl<'a> CellRunner<'a> {
                     run: run.clone(),
                     was: was.clone(),
                     now: identity,
-                    why: plan::why_changed(was),
                 })
             }
             None if has_run => {

@@ -77,15 +77,14 @@ pub enum ExperimentError {
     #[error(
         "cell {cell} was started with another train command or config than the grid now \
          gives:\n  was: {was}\n  now: {now}{why}\nchoose another --out for the changed grid, or \
-         delete {run} to start the cell afresh"
+         delete {run} to start the cell afresh",
+        why = plan::why_changed(.was)
     )]
     CellChanged {
         cell: String,
         run: PathBuf,
         was: String,
         now: String,
-        /// [`plan::why_changed`](crate::experiment::plan::why_changed) of `was`.
-        why: &'static str,
     },
     /// A command of the cell failed; its output is in the cell's log.
     #[error("cell {cell}: `{command}` failed ({status}); its output is in {log}")]
