@@ -1,12 +1,10 @@
 #!/bin/bash
 # Prints the tables of docs/results.md, section "Commit 606da6a": the intersection trained under the old
 # episode end (end_at_horizon = true, int-oldend/) beside the same learners and seeds trained under the
-# reference's end (docs/results/0f5c5c8/g999, 7b83058/gamma999, 5d503b4/seeds34), and the tollgate's
-# seeds 3-4 (toll-seeds/) with seeds 0-2 (docs/results/a733f18/oldend). Run from the repository's root.
+# reference's end (docs/results/0f5c5c8/g999, 7b83058/gamma999, 5d503b4/seeds34) and the scripted
+# baselines. Run from the repository's root.
 R=docs/results
 S=$R/606da6a/int-oldend
-T=$R/606da6a/toll-seeds
-A=$R/a733f18/oldend
 echo "Intersection, 300k env steps, last checkpoint, 10 held-out episodes, seeds 0-2 (the rule's):"; echo
 python3 $R/tables.py \
   "TraCo, trained under the old end=$S/eval-traco-s[0-2]-300k.json" \
@@ -34,15 +32,4 @@ python3 $R/tables.py \
   "TraCo, trained under the old end=$S/eval-traco-s*-150k.json" \
   "TraCo-nocaf, trained under the old end=$S/eval-traco-nocaf-s*-150k.json" \
   "IPPO, trained under the old end=$S/eval-ippo-s*-150k.json"
-echo
-echo "Tollgate, trained under the old end, 300k, last checkpoint, evaluated under the reference's end, seeds 0-4:"; echo
-python3 $R/tables.py \
-  "TraCo=$A/eval-traco-s*-300k-refend.json;$T/eval-traco-s*-300k.json" \
-  "TraCo-nocaf=$A/eval-traco-nocaf-s*-300k-refend.json;$T/eval-traco-nocaf-s*-300k.json" \
-  "IPPO (seeds 0-2)=$A/eval-ippo-s*-300k-refend.json" \
-  "cruise:4=$R/71cd75a/toll-baselines/eval-tollgate-cruise-4.json"
-echo
-echo "Tollgate, the same runs' 150k checkpoints:"; echo
-python3 $R/tables.py \
-  "TraCo=$A/eval-traco-s*-150k-refend.json;$T/eval-traco-s*-150k.json" \
-  "TraCo-nocaf=$A/eval-traco-nocaf-s*-150k-refend.json;$T/eval-traco-nocaf-s*-150k.json"
+
