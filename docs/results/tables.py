@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 """Prints a results table per scenario from the eval JSON files of run folders (nothing typed
 by hand): python3 docs/results/tables.py FOLDER [FOLDER ...]; or one row per
-'LABEL=GLOB' argument (mean ± std over the matching eval JSON files; GLOB may be several
-patterns joined by ';', e.g. seeds of one method evaluated in two folders).
+'LABEL=GLOB' argument (mean ± std over the matching eval JSON files, listed in seed order; GLOB
+may be several patterns joined by ';', e.g. seeds of one method evaluated in two folders).
 
 A run folder is FOLDER/<scenario>-<algo>-s<seed>/ with its eval-last-s1000000.json and at
 most one eval-iter-*.json (the checkpoint the training-log rule picked); baselines are
 FOLDER/baselines/<scenario>-<name>.json. Mean and std are over seeds (one value per seed:
 its mean over the evaluation episodes); a baseline shows its mean and std over episodes."""
-import glob, json, os, statistics, sys
+import glob, json, os, re, statistics, sys
 
 ROWS = [a for a in sys.argv[1:] if "=" in a]
 FOLDERS = [os.path.abspath(f) for f in sys.argv[1:] if "=" not in f]
@@ -60,13 +60,20 @@ def runs_of(pattern):
     return sorted(d for h in FOLDERS for d in glob.glob(f"{h}/{pattern}") if os.path.isdir(d))
 
 
+def seed_order(path):
+    """Files by training seed (the `-sN` of the file name), then by path: a row whose GLOB joins
+    folders lists its per-file values in seed order, not in the folders' path order."""
+    m = re.search(r"-s(\d+)(?:-|\.json$)", os.path.basename(path))
+    return (int(m.group(1)) if m else 1 << 30, path)
+
+
 def rows_table(rows):
     """`python3 tables.py 'LABEL=GLOB' ...`: one row per label, mean ± std over the files."""
     print("| try | files (seeds) | success (mean ± std over seeds) | safety | crashes / spawned | per file (success) |")
     print("|---|---|---|---|---|---|")
     for arg in rows:
         label, pattern = arg.split("=", 1)
-        files = sorted({f for p in pattern.split(";") for f in glob.glob(p)})
+        files = sorted({f for p in pattern.split(";") for f in glob.glob(p)}, key=seed_order)
         rs = [row_of(result(f)) for f in files]
         if not rs:
             print(f"| {label} | 0 | - | - | - | |")
