@@ -363,6 +363,11 @@ pub struct TracoConfig {
     /// `domain-return` (the domain's realised lambda-return, the V_tot target).
     #[serde(skip_serializing_if = "CafOutcome::is_default")]
     pub caf_outcome: CafOutcome,
+    /// What A^D subtracts from the outcome: `null-order` (eq. 5, Q_tot of the null order's
+    /// action) or `v-tot` (V_tot of the state, no counterfactual: an ablation that leaves the
+    /// domain's advantage without the counterfactual baseline).
+    #[serde(skip_serializing_if = "CafBaseline::is_default")]
+    pub caf_baseline: CafBaseline,
 }
 
 /// The first term of the counterfactual advantage A^D = outcome - Q_tot(s_i, a_i^-, a_-i).
@@ -380,6 +385,26 @@ pub enum CafOutcome {
 }
 
 impl CafOutcome {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// The second term of A^D = outcome - baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum CafBaseline {
+    /// Q_tot(s_i, a_i^-, a_-i), the null order's action (eq. 5): the counterfactual.
+    #[default]
+    NullOrder,
+    /// V_tot(s_i), the domain's value whatever the agent does: not a counterfactual, so with
+    /// `caf_outcome = "domain-return"` A^D is the domain's realised advantage G_tot - V_tot
+    /// (a neighbourhood reward in the advantage); it measures what the counterfactual
+    /// baseline adds.
+    VTot,
+}
+
+impl CafBaseline {
     fn is_default(&self) -> bool {
         *self == Self::default()
     }
@@ -406,6 +431,7 @@ impl Default for TracoConfig {
             team_value_norm: false,
             order_ascent_in_reward_units: false,
             caf_outcome: CafOutcome::QTot,
+            caf_baseline: CafBaseline::NullOrder,
         }
     }
 }
@@ -636,6 +662,7 @@ mod tests {
         assert!(!text.contains("coordinator_hidden") && !text.contains("team_hidden"));
         assert!(!text.contains("q_dueling") && !text.contains("team_value_norm"));
         assert!(!text.contains("order_ascent_in_reward_units") && !text.contains("caf_outcome"));
+        assert!(!text.contains("caf_baseline"));
         let mut narrow = c.clone();
         narrow.traco.coordinator_hidden = Some(vec![32]);
         narrow.traco.team_hidden = Some(vec![48, 32]);
@@ -643,9 +670,11 @@ mod tests {
         narrow.traco.team_value_norm = true;
         narrow.traco.order_ascent_in_reward_units = true;
         narrow.traco.caf_outcome = CafOutcome::DomainReturn;
+        narrow.traco.caf_baseline = CafBaseline::VTot;
         assert!(narrow
             .to_toml_string()
             .contains("caf_outcome = \"domain-return\""));
+        assert!(narrow.to_toml_string().contains("caf_baseline = \"v-tot\""));
         let back = LearnConfig::from_toml_str(&narrow.to_toml_string()).unwrap();
         assert_eq!(back, narrow);
         assert_eq!(back.coordinator_hidden(), &[32]);
@@ -659,6 +688,8 @@ mod tests {
         assert!(err.contains("needs traco.team_value_norm"), "{err}");
         let typo = LearnConfig::from_toml_str("[traco]\ncaf_outcome = \"domain\"\n").unwrap_err();
         assert!(typo.to_string().contains("domain-return"), "{typo}");
+        let typo = LearnConfig::from_toml_str("[traco]\ncaf_baseline = \"v\"\n").unwrap_err();
+        assert!(typo.to_string().contains("v-tot"), "{typo}");
         assert_eq!(
             "traco-nocaf".parse::<AlgorithmName>().unwrap(),
             AlgorithmName::TracoNocaf

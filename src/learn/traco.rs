@@ -39,6 +39,8 @@
 //! lambda-return G_tot instead of Q_tot(s_i, a_i, a_-i): the outcome as it happened, so that
 //! A^D's dependence on the sampled action does not rest on Q_tot's reading of a_i (Q_tot of
 //! the null order, which does not depend on it, stays as the baseline).
+//! With `traco.caf_baseline = "v-tot"` the second term is V_tot(s_i) instead (no
+//! counterfactual; an ablation measuring what the null order's baseline adds).
 //! A_i = A^s + alpha A^D / (1 + n_i) (eq. 6 with A^D in one agent's units, n_i the
 //! domain's size: [`combine_advantages`]), then standardised per minibatch by the PPO core.
 //!
@@ -77,7 +79,7 @@ use super::buffer::{
     domain_neighbours, neighbour_table, obs_matrix, to_vec, token_size, vector, CommonBatch,
     NeighbourTable, NeighbourTensors, Rollout,
 };
-use super::config::{CafOutcome, LearnConfig};
+use super::config::{CafBaseline, CafOutcome, LearnConfig};
 use super::gae::gae_batch;
 use super::ippo::mean;
 use super::nets::{CrossAttention, Mlp};
@@ -545,7 +547,8 @@ impl Traco {
 
     /// A^D per step (eq. 5) and Q_tot of the taken actions, in reward units, without
     /// gradient; `ret_tot` is the domain's lambda-return per step (reward units), the
-    /// outcome under `traco.caf_outcome = "domain-return"`.
+    /// outcome under `traco.caf_outcome = "domain-return"`, and `v_tot` V_tot per step
+    /// (reward units), the baseline under `traco.caf_baseline = "v-tot"`.
     fn counterfactual(
         &self,
         features: &Tensor,
@@ -553,6 +556,7 @@ impl Traco {
         obs: &Tensor,
         taken: &Tensor,
         ret_tot: &[f32],
+        v_tot: &[f32],
     ) -> (Tensor, Tensor) {
         let team = &self.nets.team;
         tch::no_grad(|| {
@@ -568,7 +572,11 @@ impl Traco {
                 CafOutcome::QTot => q_taken.shallow_clone(),
                 CafOutcome::DomainReturn => vector(ret_tot),
             };
-            (counterfactual_advantage(q, &outcome, &null_action), q_taken)
+            let adv_d = match self.config.traco.caf_baseline {
+                CafBaseline::NullOrder => counterfactual_advantage(q, &outcome, &null_action),
+                CafBaseline::VTot => &outcome - vector(v_tot),
+            };
+            (adv_d, q_taken)
         })
     }
 
@@ -759,7 +767,8 @@ impl Learner for Traco {
         // null order; A = A^s + alpha A^D / (1 + n_i) (eq. 6, A^D in one agent's units),
         // then standardised per minibatch by the PPO core.
         let (adv_d, q_taken) = if caf && n > 0 {
-            let (adv_d, q_taken) = self.counterfactual(&features, &domain, &obs, &taken, &ret_tot);
+            let (adv_d, q_taken) =
+                self.counterfactual(&features, &domain, &obs, &taken, &ret_tot, &v_tot);
             (to_vec(&adv_d), Some(to_vec(&q_taken)))
         } else {
             (vec![0.0; n], None)
@@ -1363,8 +1372,9 @@ mod tests {
         let taken = Tensor::of_slice(&[0.5f32, -0.2, -0.7, 0.9, 0.1, 0.1]).reshape(&[3, 2]);
         let swerved = -&taken;
         let ret = [3.0, -1.0, 10.0];
+        let v_tot = [1.0f32, 2.0, -4.0];
         let ad = |t: &Traco, a: &Tensor, ret: &[f32]| {
-            to_vec(&t.counterfactual(&features, &domain, &obs, a, ret).0)
+            to_vec(&t.counterfactual(&features, &domain, &obs, a, ret, &v_tot).0)
         };
 
         t.config.traco.caf_outcome = CafOutcome::DomainReturn;
@@ -1393,6 +1403,13 @@ mod tests {
             "{base:?} -> {raised:?}"
         );
         assert_eq!((raised[0], raised[2]), (base[0], base[2]));
+
+        // The ablation without the counterfactual: A^D = G_tot - V_tot exactly.
+        t.config.traco.caf_baseline = CafBaseline::VTot;
+        let plain = ad(&t, &taken, &ret);
+        assert_eq!(plain, vec![2.0, -3.0, 14.0]);
+        assert_eq!(plain, ad(&t, &swerved, &ret));
+        t.config.traco.caf_baseline = CafBaseline::NullOrder;
 
         t.config.traco.caf_outcome = CafOutcome::QTot;
         let paper = ad(&t, &taken, &ret);
