@@ -562,18 +562,20 @@ impl Traco {
         tch::no_grad(|| {
             let q = |a: &Tensor| team.to_reward_units(&team.q_tot(features, a, domain));
             let q_taken = q(taken);
-            let n = obs.size()[0];
-            let null_action = self
-                .nets
-                .actor
-                .mean(&Tensor::cat(&[obs.shallow_clone(), self.null_orders(n)], 1))
-                .clamp(-1.0, 1.0);
             let outcome = match self.config.traco.caf_outcome {
                 CafOutcome::QTot => q_taken.shallow_clone(),
                 CafOutcome::DomainReturn => vector(ret_tot),
             };
             let adv_d = match self.config.traco.caf_baseline {
-                CafBaseline::NullOrder => counterfactual_advantage(q, &outcome, &null_action),
+                CafBaseline::NullOrder => {
+                    let n = obs.size()[0];
+                    let null_action = self
+                        .nets
+                        .actor
+                        .mean(&Tensor::cat(&[obs.shallow_clone(), self.null_orders(n)], 1))
+                        .clamp(-1.0, 1.0);
+                    counterfactual_advantage(q, &outcome, &null_action)
+                }
                 CafBaseline::VTot => &outcome - vector(v_tot),
             };
             (adv_d, q_taken)
