@@ -35,6 +35,8 @@ for k in sorted(stuck):
     inside += lane.startswith(":")
     print(f"{k}: below 0.5 m/s {slow:.2f} of its records, standing on {lane}, last {s[-1][2]} at "
           f"{s[-1][3]:.1f} m, never faster than 0.5 m/s after t = {still_from:.1f} s")
+if not stuck:
+    sys.exit("0 unfinished cars")
 print(f"{len(stuck)} unfinished cars: {inside} standing inside the junction, {len(stuck) - inside} "
       f"on approaches or exits; standing for good from t = {min(since):.1f}-{max(since):.1f} s "
       f"(median {sorted(since)[len(since) // 2]:.1f} s)")
