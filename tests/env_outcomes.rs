@@ -714,3 +714,59 @@ fn agents_drive_on_past_the_horizon_unless_end_at_horizon() {
     let (o, steps, _) = finish(false, 100);
     assert_eq!((o, steps), (Outcome::Horizon, 100));
 }
+
+/// `reward.junction_standstill_penalty`: a lone car that stops inside the intersection's
+/// junction is charged it for every step it stands there, and not before it is inside.
+#[test]
+fn standing_inside_the_junction_costs_the_standstill_penalty() {
+    let mut c = SumoEnvConfig::for_net("sumo_nets/intersection.net.xml");
+    c.num_agents = Some(1);
+    c.respawn = false;
+    c.reward.junction_standstill_penalty = Some(1.0);
+    let mut env = SumoEnv::new(c).unwrap();
+    env.reset(3).unwrap();
+    let id = env.agents()[0].clone();
+    let (mut standing_inside, mut outside) = (0, 0);
+    for _ in 0..600 {
+        let agent = env.core().agent(&id).unwrap();
+        let (inside, speed) = (agent.on_internal, agent.speed);
+        // About 3 m/s on the approach, full brake once inside the junction.
+        let throttle = if inside {
+            -1.0
+        } else {
+            (3.0 - speed).clamp(-1.0, 1.0)
+        };
+        let r = env.step(&all(&env, |_| [throttle as f32, 0.0])).unwrap();
+        assert!(
+            r.infos[&id].outcome.is_none(),
+            "the car finished: {:?}",
+            r.infos[&id]
+        );
+        let agent = env.core().agent(&id).unwrap();
+        if agent.on_internal && agent.speed < 0.5 {
+            // progress + 0.1 x speed / 22.2 - 1: below -0.9 at under 0.5 m/s.
+            assert!(
+                r.rewards[&id] < -0.9,
+                "reward {} at {} m/s",
+                r.rewards[&id],
+                agent.speed
+            );
+            standing_inside += 1;
+            if standing_inside == 20 {
+                break;
+            }
+        } else {
+            assert!(
+                r.rewards[&id] >= 0.0,
+                "reward {} outside or moving",
+                r.rewards[&id]
+            );
+            outside += 1;
+        }
+    }
+    assert_eq!(
+        standing_inside, 20,
+        "the car never stood inside the junction"
+    );
+    assert!(outside > 10, "the car started inside the junction");
+}

@@ -7,6 +7,12 @@
 //!   reward is `-0.5 x speed / max speed` instead of the driving term.
 //!
 //! Truncations (horizon, simulator lost) keep the driving reward: they are not terminal.
+//!
+//! Not the reference's, off by default: `junction_standstill_penalty` is subtracted from the
+//! driving term for every step an agent stands (below `standstill_speed`) inside a junction
+//! (on an internal lane). The reference's reward charges a car that blocks the junction for
+//! good nothing but the progress it does not make, and trained policies of every learner
+//! gridlock the intersection in some seeds (docs/results.md, "the gridlock is every learner's").
 
 use serde::{Deserialize, Serialize};
 
@@ -52,6 +58,16 @@ pub struct RewardConfig {
     pub out_of_road_penalty: f64,
     /// The tollgate's speed rule, if any.
     pub toll: Option<TollRewardConfig>,
+    /// Penalty per step for standing inside a junction, subtracted (0: the reference's).
+    #[serde(default)]
+    pub junction_standstill_penalty: f64,
+    /// Below this speed, m/s, an agent stands (for the penalty above; 0.5).
+    #[serde(default = "default_standstill_speed")]
+    pub standstill_speed: f64,
+}
+
+fn default_standstill_speed() -> f64 {
+    0.5
 }
 
 impl Default for RewardConfig {
@@ -64,6 +80,8 @@ impl Default for RewardConfig {
             crash_penalty: 10.0,
             out_of_road_penalty: 10.0,
             toll: None,
+            junction_standstill_penalty: 0.0,
+            standstill_speed: default_standstill_speed(),
         }
     }
 }
@@ -104,6 +122,10 @@ pub struct RewardOverrides {
     pub crash_penalty: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub out_of_road_penalty: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub junction_standstill_penalty: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub standstill_speed: Option<f64>,
 }
 
 impl RewardOverrides {
@@ -141,6 +163,16 @@ impl RewardOverrides {
                 self.out_of_road_penalty,
                 &mut reward.out_of_road_penalty,
             ),
+            (
+                "reward.junction_standstill_penalty",
+                self.junction_standstill_penalty,
+                &mut reward.junction_standstill_penalty,
+            ),
+            (
+                "reward.standstill_speed",
+                self.standstill_speed,
+                &mut reward.standstill_speed,
+            ),
         ];
         for (field, value, target) in fields {
             if let Some(v) = value {
@@ -163,6 +195,8 @@ pub struct RewardInputs {
     pub speed: f64,
     /// The agent is inside the toll block.
     pub in_toll_block: bool,
+    /// The agent is inside a junction (on one of its internal lanes).
+    pub in_junction: bool,
 }
 
 /// Non-finite inputs (SUMO's INVALID, NaN) count as 0 so that the reward stays finite.
@@ -197,6 +231,12 @@ pub fn step_reward(config: &RewardConfig, inputs: &RewardInputs, outcome: Option
         }
         _ => driving + config.speed_weight * speed / config.speed_scale,
     };
+    let standing_in_junction = inputs.in_junction && speed < config.standstill_speed;
+    let r = if standing_in_junction {
+        r - config.junction_standstill_penalty
+    } else {
+        r
+    };
     r as f32
 }
 
@@ -209,6 +249,7 @@ mod tests {
             progress,
             speed,
             in_toll_block,
+            in_junction: false,
         }
     }
 
@@ -264,6 +305,53 @@ mod tests {
             step_reward(&d, &inputs(1.11, 11.1, true), None),
             1.16
         ));
+    }
+
+    #[test]
+    fn standing_in_a_junction_costs_only_when_asked() {
+        let in_junction = |progress, speed| RewardInputs {
+            in_junction: true,
+            ..inputs(progress, speed, false)
+        };
+        // The reference's reward: standing in a junction earns 0, like anywhere else.
+        let c = RewardConfig::default();
+        assert!(close(step_reward(&c, &in_junction(0.0, 0.0), None), 0.0));
+        let o: RewardOverrides = toml::from_str("junction_standstill_penalty = 0.01").unwrap();
+        let mut c = RewardConfig::default();
+        o.apply(&mut c).unwrap();
+        // Standing (below 0.5 m/s) inside: the penalty is subtracted from the driving term.
+        assert!(close(step_reward(&c, &in_junction(0.0, 0.0), None), -0.01));
+        assert!(close(
+            step_reward(&c, &in_junction(0.04, 0.4), None),
+            0.04 + 0.1 * 0.4 / 22.2 - 0.01
+        ));
+        // Moving inside, or standing outside a junction: no penalty.
+        assert!(close(
+            step_reward(&c, &in_junction(0.05, 0.5), None),
+            0.05 + 0.1 * 0.5 / 22.2
+        ));
+        assert!(close(step_reward(&c, &inputs(0.0, 0.0, false), None), 0.0));
+        // A truncation keeps it (not terminal); a terminal outcome replaces it.
+        assert!(close(
+            step_reward(&c, &in_junction(0.0, 0.0), Some(Outcome::Horizon)),
+            -0.01
+        ));
+        assert_eq!(
+            step_reward(&c, &in_junction(0.0, 0.0), Some(Outcome::Crash)),
+            -10.0
+        );
+        // The speed that counts as standing is a key too.
+        let o: RewardOverrides =
+            toml::from_str("junction_standstill_penalty = 0.01\nstandstill_speed = 1.0").unwrap();
+        o.apply(&mut c).unwrap();
+        assert!(close(
+            step_reward(&c, &in_junction(0.07, 0.7), None),
+            0.07 + 0.1 * 0.7 / 22.2 - 0.01
+        ));
+        // Negative values are refused, by name.
+        let o: RewardOverrides = toml::from_str("junction_standstill_penalty = -1").unwrap();
+        let err = o.apply(&mut c).unwrap_err().to_string();
+        assert!(err.contains("reward.junction_standstill_penalty"), "{err}");
     }
 
     #[test]

@@ -873,6 +873,7 @@ impl SumoCore {
                     progress: agent.progress,
                     speed: agent.speed,
                     in_toll_block: inside,
+                    in_junction: agent.on_internal,
                 },
                 outcome,
             );
