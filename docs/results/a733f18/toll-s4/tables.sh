@@ -1,15 +1,18 @@
 #!/bin/bash
 # Prints the tollgate's tables over every seed (RULE.md): seeds 0-2 from ../oldend, 3 from
 # ../toll-seeds34, 4 from this folder (the same training and evaluation). Run from the root.
+# SEEDS=0-3 leaves seed 4 out (../toll-seeds34/tables.sh).
 R=docs/results
 F=$R/a733f18/toll-s4
 S=$R/a733f18/toll-seeds34
 O=$R/a733f18/oldend
 T=$R/71cd75a
-echo "Tollgate, trained under the old end, 300k env steps, last checkpoint, 10 held-out episodes, the reference's end, seeds 0-4 (IPPO 0-2):"; echo
+SEEDS=${SEEDS:-0-4}
+four() { [ "$SEEDS" = 0-4 ] && echo ";$F/$1"; }
+echo "Tollgate, trained under the old end, 300k env steps, last checkpoint, 10 held-out episodes, the reference's end, seeds $SEEDS (IPPO 0-2):"; echo
 python3 $R/tables.py \
-  "TraCo=$O/eval-traco-s*-300k-refend.json;$S/eval-traco-s*-300k-refend.json;$F/eval-traco-s4-300k.json" \
-  "TraCo-nocaf=$O/eval-traco-nocaf-s*-300k-refend.json;$S/eval-traco-nocaf-s*-300k-refend.json;$F/eval-traco-nocaf-s4-300k.json" \
+  "TraCo=$O/eval-traco-s*-300k-refend.json;$S/eval-traco-s*-300k-refend.json$(four eval-traco-s4-300k.json)" \
+  "TraCo-nocaf=$O/eval-traco-nocaf-s*-300k-refend.json;$S/eval-traco-nocaf-s*-300k-refend.json$(four eval-traco-nocaf-s4-300k.json)" \
   "IPPO=$O/eval-ippo-s*-300k-refend.json" \
   "random=$T/toll-baselines/eval-tollgate-random.json" \
   "idle=$T/toll-baselines/eval-tollgate-idle.json" \
@@ -18,6 +21,6 @@ python3 $R/tables.py \
 echo
 echo "The 150k checkpoints (iteration 300):"; echo
 python3 $R/tables.py \
-  "TraCo=$O/eval-traco-s*-150k-refend.json;$S/eval-traco-s*-150k-refend.json;$F/eval-traco-s4-150k.json" \
-  "TraCo-nocaf=$O/eval-traco-nocaf-s*-150k-refend.json;$S/eval-traco-nocaf-s*-150k-refend.json;$F/eval-traco-nocaf-s4-150k.json" \
+  "TraCo=$O/eval-traco-s*-150k-refend.json;$S/eval-traco-s*-150k-refend.json$(four eval-traco-s4-150k.json)" \
+  "TraCo-nocaf=$O/eval-traco-nocaf-s*-150k-refend.json;$S/eval-traco-nocaf-s*-150k-refend.json$(four eval-traco-nocaf-s4-150k.json)" \
   "IPPO=$O/eval-ippo-s*-150k-refend.json"

@@ -1,22 +1,4 @@
 #!/bin/bash
-# Prints the tollgate's tables with the seeds of this folder added to those of ../oldend (the same
-# training: binary a733f18, tollgate-oldend.toml, 300k, evaluated under the reference's end). Run from the root.
-R=docs/results
-S=$R/a733f18/toll-seeds34
-O=$R/a733f18/oldend
-T=$R/71cd75a
-echo "Tollgate, trained under the old end, 300k env steps, last checkpoint, 10 held-out episodes, the reference's end, every seed:"; echo
-python3 $R/tables.py \
-  "TraCo=$O/eval-traco-s*-300k-refend.json;$S/eval-traco-s*-300k-refend.json" \
-  "TraCo-nocaf=$O/eval-traco-nocaf-s*-300k-refend.json;$S/eval-traco-nocaf-s*-300k-refend.json" \
-  "IPPO=$O/eval-ippo-s*-300k-refend.json" \
-  "random=$T/toll-baselines/eval-tollgate-random.json" \
-  "idle=$T/toll-baselines/eval-tollgate-idle.json" \
-  "cruise:4=$T/toll-baselines/eval-tollgate-cruise-4.json" \
-  "yield:4=$T/toll-baselines/eval-tollgate-yield-4.json"
-echo
-echo "The 150k checkpoints (iteration 300):"; echo
-python3 $R/tables.py \
-  "TraCo=$O/eval-traco-s*-150k-refend.json;$S/eval-traco-s*-150k-refend.json" \
-  "TraCo-nocaf=$O/eval-traco-nocaf-s*-150k-refend.json;$S/eval-traco-nocaf-s*-150k-refend.json" \
-  "IPPO=$O/eval-ippo-s*-150k-refend.json"
+# Prints the tollgate's tables over seeds 0-3 (the seed-3 section's): ../toll-s4/tables.sh without
+# seed 4 (the same training and evaluation). Run from the root.
+SEEDS=0-3 exec bash docs/results/a733f18/toll-s4/tables.sh
