@@ -97,10 +97,12 @@ impl EvalReport {
         }
     }
 
-    /// A human table of several reports (one row per report).
+    /// A human table of several reports (one row per report). The counts are totals over
+    /// the episodes; `unfinished` are the agents still driving when the episode ended (the
+    /// horizon or a lost simulator), the sign of a gridlock, which no other column shows.
     pub fn table(reports: &[EvalReport]) -> String {
         let mut out = format!(
-            "{:<14} {:>6} {:>8} {:>17} {:>17} {:>17} {:>7} {:>7} {:>7}\n",
+            "{:<14} {:>6} {:>8} {:>17} {:>17} {:>17} {:>7} {:>7} {:>7} {:>5} {:>10}\n",
             "policy",
             "agents",
             "episodes",
@@ -109,12 +111,14 @@ impl EvalReport {
             "efficiency",
             "spawned",
             "crashes",
-            "offroad"
+            "offroad",
+            "toll",
+            "unfinished"
         );
         let pm = |s: Stat, p: usize| format!("{:.p$} ± {:.p$}", s.mean, s.std);
         for r in reports {
             out.push_str(&format!(
-                "{:<14} {:>6} {:>8} {:>17} {:>17} {:>17} {:>7} {:>7} {:>7}\n",
+                "{:<14} {:>6} {:>8} {:>17} {:>17} {:>17} {:>7} {:>7} {:>7} {:>5} {:>10}\n",
                 r.algorithm.clone(),
                 r.agents.map_or("-".to_string(), |a| a.to_string()),
                 r.episodes,
@@ -123,7 +127,9 @@ impl EvalReport {
                 pm(r.efficiency, 4),
                 r.spawned,
                 r.crashes,
-                r.out_of_road
+                r.out_of_road,
+                r.toll_violations,
+                r.truncated
             ));
         }
         out
@@ -338,5 +344,45 @@ impl Learner for ScriptedPolicy {
 
     fn model_mut(&mut self) -> &mut Model {
         &mut self.model
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_shows_every_outcome_count_under_its_header() {
+        let episode =
+            |seed, successes, crashes, out_of_road, toll_violations, truncated| EpisodeMetrics {
+                seed,
+                length: 1000,
+                spawned: successes + crashes + out_of_road + toll_violations + truncated,
+                successes,
+                crashes,
+                out_of_road,
+                toll_violations,
+                truncated,
+                total_reward: 0.0,
+            };
+        let report = EvalReport::of(
+            "deterministic",
+            "ippo",
+            Some(30),
+            7,
+            vec![episode(7, 10, 3, 1, 0, 9), episode(8, 12, 2, 0, 2, 4)],
+        );
+        assert_eq!(report.truncated, 13);
+        let table = EvalReport::table(&[report]);
+        let lines: Vec<&str> = table.lines().collect();
+        assert_eq!(lines.len(), 2);
+        let header: Vec<&str> = lines[0].split_whitespace().collect();
+        assert_eq!(
+            &header[header.len() - 5..],
+            ["spawned", "crashes", "offroad", "toll", "unfinished"]
+        );
+        let row: Vec<&str> = lines[1].split_whitespace().collect();
+        assert_eq!(&row[row.len() - 5..], ["43", "5", "1", "2", "13"]);
+        assert_eq!(row[0], "ippo");
     }
 }
