@@ -28,6 +28,16 @@ for name in traco traco-nocaf; do
     echo
   done
 done
+# The target read among the penalty arms (RULE-traco.md), on the seeds both TraCo arms finished.
+seeds=$(for s in 0 1 2 3 4; do [ -f $T/eval-traco-s$s-300k.json ] && [ -f $T/eval-traco-nocaf-s$s-300k.json ] && echo -n "$s"; done)
+if [ -n "$seeds" ]; then
+  echo "The penalty arms, 300k, seeds $(echo $seeds | sed 's/./& /g'):"; echo
+  python3 $R/tables.py \
+    "TraCo, penalty=$T/eval-traco-s[$seeds]-300k.json" \
+    "TraCo-nocaf, penalty=$T/eval-traco-nocaf-s[$seeds]-300k.json" \
+    "IPPO, penalty=$R/f773276/int-standstill/eval-ippo-s[$seeds]-300k.json"
+  echo
+fi
 echo "Per seed, 300k: success, unfinished / spawned, crashed / spawned (with | without), and RULE.md's test:"
 for name in traco traco-nocaf; do
   for f in $T/eval-$name-s[0-9]-300k.json; do
