@@ -9,7 +9,8 @@
 # held-out episodes into RUNS_DIR/eval-NAME-{last,iter-N}.json, and marks RUNS_DIR/NAME.done.
 # A lane claims a job with RUNS_DIR/NAME.claim (under flock); claims without .done are dropped
 # when the queue starts, so a job cut by a session's end is resumed by running this again.
-# Every start, end and evaluation is a line in RUNS_DIR/queue.log. `env -u OPENBLAS_CORETYPE`
+# Every copy, start (with the iteration it starts at: above the source's, a resumed job), end
+# and evaluation is a line in RUNS_DIR/queue.log. `env -u OPENBLAS_CORETYPE`
 # unless KEEP_CORETYPE=1 (OpenBLAS then picks its own kernel).
 set -u
 B=$1; R=$2; STEPS=${STEPS:-1000000}; EVAL_ITERS=${EVAL_ITERS:-}
@@ -34,19 +35,24 @@ lane() {
     run=$R/$name
     if [ ! -d "$run" ]; then
       [ -f "$src/checkpoints/last.ckpt" ] || { log "lane $L skip $name: no $src/checkpoints/last.ckpt"; continue; }
-      cp -r "$src" "$run.copy" && rm -f "$run.copy/train.lock" && mv "$run.copy" "$run"
+      # A copy cut by a session's end is redone, not copied into.
+      rm -rf "$run.copy"
+      cp -r "$src" "$run.copy" && rm -f "$run.copy/train.lock" && mv "$run.copy" "$run" || { log "lane $L copy of $src failed"; continue; }
       log "lane $L copied $src to $run"
     fi
-    log "lane $L start $name (resume to $STEPS)"
+    log "lane $L start $name at iteration $(($(wc -l < "$run/progress.csv") - 1)) (resume to $STEPS)"
     run_env "$B" train --resume "$run" --steps "$STEPS" >> "$R/train-$name.log" 2>&1
     rc=$?
     log "lane $L done $name rc=$rc"
     [ $rc = 0 ] || continue
-    run_env "$B" eval --run "$run" --episodes 10 "$@" --out "$R/eval-$name-last.json" > "$R/eval-$name-last.log" 2>&1
+    failed=0
+    run_env "$B" eval --run "$run" --episodes 10 "$@" --out "$R/eval-$name-last.json" > "$R/eval-$name-last.log" 2>&1 || failed=1
     for it in $EVAL_ITERS; do
       ck=$(printf "%s/checkpoints/iter-%06d.ckpt" "$run" "$it")
-      run_env "$B" eval --run "$run" --episodes 10 "$@" --checkpoint "$ck" --out "$R/eval-$name-iter-$it.json" > "$R/eval-$name-iter-$it.log" 2>&1
+      run_env "$B" eval --run "$run" --episodes 10 "$@" --checkpoint "$ck" --out "$R/eval-$name-iter-$it.json" > "$R/eval-$name-iter-$it.log" 2>&1 || failed=1
     done
+    # Only a job whose every evaluation succeeded is done; the others run again at the next start.
+    [ $failed = 0 ] || { log "lane $L evaluation of $name failed"; continue; }
     touch "$R/$name.done"
     log "lane $L evaluated $name"
   done

@@ -2,7 +2,7 @@
 """The intersection's protocol runs continued to 1 M env steps (RULE.md), from the committed
 eval JSONs only: per learner and checkpoint (300k from the protocol's folders, 500k, 750k and 1 M
 from this one) the mean ± std over the seeds that reached 1 M for all three learners, the
-unfinished and crashed shares of the spawned cars, and RULE.md's two readings.
+unfinished and crashed shares of the spawned cars (pooled over those seeds), and RULE.md's two readings.
 Run from the repository's root: python3 docs/results/606da6a/int-1m/tables.py"""
 import json, os, statistics
 
@@ -29,8 +29,7 @@ def at(name, seed, ck):
 
 def read(path):
     r = json.load(open(path))["results"][0]
-    spawned = max(r["spawned"], 1)
-    return r["success_rate"]["mean"], r["truncated"] / spawned, r["crashes"] / spawned
+    return r["success_rate"]["mean"], r["truncated"], r["crashes"], r["spawned"]
 
 
 def fmt(values):
@@ -56,8 +55,9 @@ for l, n in LEARNERS:
         if len(rows) < len(seeds):
             continue
         table[(n, ck)] = [r[0] for r in rows]
+        spawned = max(sum(r[3] for r in rows), 1)  # shares pooled over the seeds' spawned cars
         print(f"| {l} | {ck} | {fmt([r[0] for r in rows])} | {', '.join(f'{r[0]:.3f}' for r in rows)} | "
-              f"{statistics.mean(r[1] for r in rows):.2f} | {statistics.mean(r[2] for r in rows):.2f} |")
+              f"{sum(r[1] for r in rows) / spawned:.2f} | {sum(r[2] for r in rows) / spawned:.2f} |")
 if len(seeds) < 3:
     raise SystemExit
 print("\nRULE.md's readings:")
