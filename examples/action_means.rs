@@ -9,6 +9,7 @@ use traco_sumo::env::sumo::SumoEnv;
 use traco_sumo::learn::collector::EpisodeObserver;
 use traco_sumo::learn::eval::evaluate_checkpoint;
 use traco_sumo::learn::run::RunConfig;
+use traco_sumo::learn::ActMode;
 use traco_sumo::learn::Decision;
 
 #[derive(Default)]
@@ -57,7 +58,16 @@ fn main() {
     let mut env = SumoEnv::new(env_config).unwrap();
     let mut m = Means::default();
     let ckpt = run.join("checkpoints/last.ckpt");
-    evaluate_checkpoint(&mut env, &ckpt, None, 1, seed, &mut m).unwrap();
+    evaluate_checkpoint(
+        &mut env,
+        &ckpt,
+        None,
+        1,
+        seed,
+        ActMode::Deterministic,
+        &mut m,
+    )
+    .unwrap();
     println!(
         "log_std {:?} (std {:.3}, {:.3})",
         m.log_std,

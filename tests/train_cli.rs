@@ -210,6 +210,46 @@ fn eval_prints_the_table_writes_json_and_the_agent_sweep() {
         String::from_utf8_lossy(&first),
         "eval with the same seed twice"
     );
+    // Acting as in training: its own file and policy name, reproducible from its seed, and
+    // not the policy mean's episodes.
+    ok(&[
+        "eval",
+        "--run",
+        r,
+        "--episodes",
+        "2",
+        "--seed",
+        "7",
+        "--stochastic",
+    ]);
+    let sampled = std::fs::read(run_dir.join("eval-last-stochastic-s7.json")).unwrap();
+    let sampled_json: serde_json::Value = serde_json::from_slice(&sampled).unwrap();
+    assert_eq!(sampled_json["results"][0]["policy"], "stochastic");
+    assert_ne!(
+        sampled_json["results"][0]["per_episode"], result["per_episode"],
+        "sampled actions drive other episodes than the mean"
+    );
+    ok(&[
+        "eval",
+        "--run",
+        r,
+        "--episodes",
+        "2",
+        "--seed",
+        "7",
+        "--stochastic",
+    ]);
+    let sampled_again = std::fs::read(run_dir.join("eval-last-stochastic-s7.json")).unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&sampled_again),
+        String::from_utf8_lossy(&sampled),
+        "a stochastic eval with the same seed twice"
+    );
+    assert_eq!(
+        std::fs::read(run_dir.join("eval-last-s7.json")).unwrap(),
+        first,
+        "the deterministic report is left alone"
+    );
 
     let out = ok(&["eval", "--run", r, "--episodes", "1", "--agents", "2,4,6"]);
     assert!(out.contains("generalization-last-s1000000.csv"), "{out}");
@@ -348,6 +388,19 @@ fn errors_are_clear() {
 
     let err = fails(&["eval", "--run", o]);
     assert!(err.contains("does not exist"), "{err}");
+    // A baseline acts by its script: sampling its "policy" means nothing.
+    let err = fails(&[
+        "eval",
+        "--net",
+        "synthetic",
+        "--baseline",
+        "idle",
+        "--stochastic",
+    ]);
+    assert!(
+        err.contains("--stochastic") && err.contains("--baseline"),
+        "{err}"
+    );
     let err = fails(&["train", "--resume", o]);
     assert!(err.contains("does not exist"), "{err}");
 

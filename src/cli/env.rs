@@ -12,7 +12,7 @@ use traco_sumo::learn::collector::{EpisodeObserver, ObservedStep, ObserverResult
 use traco_sumo::learn::eval::{load_policy, Baseline, ScriptedPolicy};
 use traco_sumo::learn::run::RunDir;
 use traco_sumo::learn::trainer::evaluate;
-use traco_sumo::learn::{LearnConfig, Learner};
+use traco_sumo::learn::{ActMode, LearnConfig, Learner};
 
 use super::train::ConfigArgs;
 
@@ -116,7 +116,15 @@ fn inspect(args: InspectArgs) -> anyhow::Result<()> {
         looked: false,
     };
     let radius = LearnConfig::default().neighbourhood.radius;
-    evaluate(&mut env, learner.as_mut(), 1, args.seed, radius, &mut view)?;
+    evaluate(
+        &mut env,
+        learner.as_mut(),
+        1,
+        args.seed,
+        radius,
+        ActMode::Deterministic,
+        &mut view,
+    )?;
     let perception = match view.seen {
         Some(p) => p?,
         None => anyhow::bail!(

@@ -1,4 +1,5 @@
-//! `traco-sumo eval`: evaluate a run's policy (deterministic: the policy mean) or a
+//! `traco-sumo eval`: evaluate a run's policy (deterministic: the policy mean; or, with
+//! `--stochastic`, acting as in training) or a
 //! scripted baseline (random, idle, cruise:V, yield:V), on a run's environment or a net; print a table, write JSON, and with several `--agents` the
 //! generalisation curve (CSV and PNG).
 
@@ -13,6 +14,7 @@ use traco_sumo::learn::collector::{EpisodeObserver, ObservedStep, ObserverResult
 use traco_sumo::learn::eval::{evaluate_baseline, evaluate_checkpoint, Baseline, EvalReport};
 use traco_sumo::learn::plot::{generalisation_curve, GeneralisationPoint};
 use traco_sumo::learn::run::RunDir;
+use traco_sumo::learn::ActMode;
 
 use super::train::ConfigArgs;
 
@@ -57,6 +59,13 @@ pub struct EvalArgs {
     /// horizon: the evaluations made before 2026-12-22).
     #[arg(long, value_enum, default_value = "reference")]
     pub end: EpisodeEnd,
+    /// Act as in training instead of with the policy mean: sampled actions (seeded with
+    /// --seed, so reproducible) and each learner's training-time draws (TraCo's order
+    /// dropout, CoPO's LCFs). The kind of policy MetaDrive's training success rates
+    /// measure; the protocol's evaluations are deterministic. The JSON's `policy` says
+    /// `stochastic` and its default name gets `-stochastic`.
+    #[arg(long, conflicts_with_all = ["baseline", "random"])]
+    pub stochastic: bool,
 }
 
 /// The episode-end rules `eval --end` chooses between.
@@ -120,6 +129,16 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
             .unwrap_or_else(|| "checkpoint".into()),
         (None, None) => "checkpoint".into(),
     };
+    let mode = if args.stochastic {
+        ActMode::Sample
+    } else {
+        ActMode::Deterministic
+    };
+    let tag = if args.stochastic {
+        format!("{tag}-stochastic")
+    } else {
+        tag
+    };
     let counts: Vec<Option<usize>> = if args.agents.is_empty() {
         vec![None]
     } else {
@@ -155,9 +174,15 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
                     &mut progress,
                 )?
             }
-            (Some(c), None) => {
-                evaluate_checkpoint(&mut env, c, shown, args.episodes, args.seed, &mut progress)?
-            }
+            (Some(c), None) => evaluate_checkpoint(
+                &mut env,
+                c,
+                shown,
+                args.episodes,
+                args.seed,
+                mode,
+                &mut progress,
+            )?,
             (None, None) => unreachable!("a checkpoint or a baseline"),
         };
         reports.push(report);

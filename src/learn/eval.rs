@@ -44,8 +44,9 @@ impl Stat {
 /// The result of one evaluation (one agent count).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EvalReport {
-    /// `deterministic` (the policy mean of a checkpoint) or the baseline's name (`random`,
-    /// `idle`, `cruise:V`).
+    /// `deterministic` (the policy mean of a checkpoint), `stochastic` (a checkpoint acting
+    /// as in training: `eval --stochastic`) or the baseline's name (`random`, `idle`,
+    /// `cruise:V`, `yield:V`).
     pub policy: String,
     /// The algorithm of the checkpoint (the baseline's name for a baseline).
     pub algorithm: String,
@@ -154,21 +155,41 @@ pub fn load_policy(path: &Path, obs_size: usize) -> Result<Box<dyn Learner>, Lea
     Ok(learner)
 }
 
-/// Evaluates a checkpoint's deterministic policy on `env`.
+/// The report's `policy` for a checkpoint evaluated in `mode`.
+pub fn policy_name(mode: ActMode) -> &'static str {
+    match mode {
+        ActMode::Deterministic => "deterministic",
+        ActMode::Sample => "stochastic",
+    }
+}
+
+/// Evaluates a checkpoint's policy on `env`: its mean ([`ActMode::Deterministic`]), or
+/// acting as in training ([`ActMode::Sample`]: sampled actions, and each learner's own
+/// training-time draws, e.g. TraCo's order dropout and CoPO's sampled LCFs), the kind of
+/// policy MetaDrive's training success rates measure.
 pub fn evaluate_checkpoint<E: ParallelEnv>(
     env: &mut E,
     path: &Path,
     agents: Option<usize>,
     episodes: usize,
     seed: u64,
+    mode: ActMode,
     observer: &mut dyn EpisodeObserver<E>,
 ) -> Result<EvalReport, LearnError> {
     let ckpt_config = checkpoint::load(path)?.meta.config()?;
     let mut learner = load_policy(path, env.observation_size())?;
     let radius = ckpt_config.neighbourhood.radius;
-    let metrics = evaluate(env, learner.as_mut(), episodes, seed, radius, observer)?;
+    let metrics = evaluate(
+        env,
+        learner.as_mut(),
+        episodes,
+        seed,
+        radius,
+        mode,
+        observer,
+    )?;
     Ok(EvalReport::of(
-        "deterministic",
+        policy_name(mode),
         ckpt_config.algorithm.as_str(),
         agents,
         seed,
@@ -257,7 +278,16 @@ pub fn evaluate_baseline<E: ParallelEnv>(
 ) -> Result<EvalReport, LearnError> {
     let mut learner = ScriptedPolicy::new(baseline, gauge)?;
     let radius = LearnConfig::default().neighbourhood.radius;
-    let metrics = evaluate(env, &mut learner, episodes, seed, radius, observer)?;
+    // A baseline's actions are its script's; `random` draws them itself.
+    let metrics = evaluate(
+        env,
+        &mut learner,
+        episodes,
+        seed,
+        radius,
+        ActMode::Deterministic,
+        observer,
+    )?;
     let name = baseline.to_string();
     Ok(EvalReport::of(&name, &name, agents, seed, metrics))
 }

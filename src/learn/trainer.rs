@@ -542,6 +542,7 @@ impl<E: ParallelEnv + Send> Trainer<E> {
             episodes,
             seed,
             radius,
+            ActMode::Deterministic,
             &mut NoObserver,
         );
         self.abandon_episodes();
@@ -592,8 +593,10 @@ fn collect_batch<E: ParallelEnv + Send>(
     Ok((rollout, episodes))
 }
 
-/// Runs `episodes` episodes (seeds `seed`, `seed + 1`, ...) with the policy mean and
-/// returns per-episode metrics (success rate, safety, efficiency: SCENARIOS.md).
+/// Runs `episodes` episodes (seeds `seed`, `seed + 1`, ...) and returns per-episode metrics
+/// (success rate, safety, efficiency: SCENARIOS.md). `mode` is [`ActMode::Deterministic`]
+/// (the policy mean: every evaluation of the protocol) or [`ActMode::Sample`] (acting as in
+/// training, the draws seeded with `seed`, so it is reproducible too).
 /// `observer` sees every reset and step (e.g. a progress line; [`NoObserver`] for none).
 pub fn evaluate<E: ParallelEnv>(
     env: &mut E,
@@ -601,6 +604,7 @@ pub fn evaluate<E: ParallelEnv>(
     episodes: usize,
     seed: u64,
     radius: f32,
+    mode: ActMode,
     observer: &mut dyn EpisodeObserver<E>,
 ) -> Result<Vec<EpisodeMetrics>, LearnError> {
     let mut collector = RolloutCollector::new(seed, radius);
@@ -608,14 +612,7 @@ pub fn evaluate<E: ParallelEnv>(
     // Per-agent memory left from training (held orders, LCFs) must not leak into an
     // evaluation episode that reuses agent ids.
     learner.episode_reset();
-    let out = collector.run_episodes_observed(
-        env,
-        learner,
-        episodes,
-        ActMode::Deterministic,
-        &mut rng,
-        observer,
-    );
+    let out = collector.run_episodes_observed(env, learner, episodes, mode, &mut rng, observer);
     learner.episode_reset();
     out
 }

@@ -96,6 +96,7 @@ pub fn best_constant_action(
                 episodes,
                 seed,
                 radius,
+                ActMode::Deterministic,
                 &mut NoObserver,
             )
             .unwrap();
