@@ -212,7 +212,7 @@ fn eval_prints_the_table_writes_json_and_the_agent_sweep() {
     );
     // Acting as in training: its own file and policy name, reproducible from its seed, and
     // not the policy mean's episodes.
-    ok(&[
+    let stochastic = [
         "eval",
         "--run",
         r,
@@ -221,7 +221,8 @@ fn eval_prints_the_table_writes_json_and_the_agent_sweep() {
         "--seed",
         "7",
         "--stochastic",
-    ]);
+    ];
+    ok(&stochastic);
     let sampled = std::fs::read(run_dir.join("eval-last-stochastic-s7.json")).unwrap();
     let sampled_json: serde_json::Value = serde_json::from_slice(&sampled).unwrap();
     assert_eq!(sampled_json["results"][0]["policy"], "stochastic");
@@ -229,16 +230,7 @@ fn eval_prints_the_table_writes_json_and_the_agent_sweep() {
         sampled_json["results"][0]["per_episode"], result["per_episode"],
         "sampled actions drive other episodes than the mean"
     );
-    ok(&[
-        "eval",
-        "--run",
-        r,
-        "--episodes",
-        "2",
-        "--seed",
-        "7",
-        "--stochastic",
-    ]);
+    ok(&stochastic);
     let sampled_again = std::fs::read(run_dir.join("eval-last-stochastic-s7.json")).unwrap();
     assert_eq!(
         String::from_utf8_lossy(&sampled_again),

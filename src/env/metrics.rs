@@ -46,7 +46,8 @@ pub struct EpisodeMetrics {
     /// Left the road (toll violations not included; see [`EpisodeMetrics::out_of_road_total`]).
     pub out_of_road: usize,
     pub toll_violations: usize,
-    /// Agents cut off by the horizon or a lost simulator.
+    /// Agents truncated: at their own step limit, at the episode's cap (the horizon under the
+    /// old end), or by a lost simulator.
     pub truncated: usize,
     /// Sum of all agents' rewards.
     pub total_reward: f64,

@@ -1,5 +1,6 @@
-//! Evaluation: the deterministic policy of a checkpoint (or a scripted baseline: random,
-//! idle, cruise) over several episodes, summarised as an [`EvalReport`] (mean and standard deviation
+//! Evaluation: a checkpoint's policy, deterministic (its mean) or acting as in training
+//! (`eval --stochastic`), or a scripted baseline (random, idle, cruise, yield), over several
+//! episodes, summarised as an [`EvalReport`] (mean and standard deviation
 //! of success, safety and efficiency; outcome counts).
 
 use std::path::Path;
@@ -99,8 +100,9 @@ impl EvalReport {
     }
 
     /// A human table of several reports (one row per report). The counts are totals over
-    /// the episodes; `unfinished` are the agents still driving when the episode ended (the
-    /// horizon or a lost simulator), the sign of a gridlock, which no other column shows.
+    /// the episodes; `unfinished` are the truncated agents (cut at their own step limit, at the
+    /// episode's cap, or by a lost simulator), many of them the sign of a gridlock, which no
+    /// other column shows. A stochastic evaluation's row says `(sampled)` after the algorithm.
     pub fn table(reports: &[EvalReport]) -> String {
         let mut out = format!(
             "{:<14} {:>6} {:>8} {:>17} {:>17} {:>17} {:>7} {:>7} {:>7} {:>5} {:>10}\n",
@@ -120,7 +122,11 @@ impl EvalReport {
         for r in reports {
             out.push_str(&format!(
                 "{:<14} {:>6} {:>8} {:>17} {:>17} {:>17} {:>7} {:>7} {:>7} {:>5} {:>10}\n",
-                r.algorithm.clone(),
+                if r.policy == policy_name(ActMode::Sample) {
+                    format!("{} (sampled)", r.algorithm)
+                } else {
+                    r.algorithm.clone()
+                },
                 r.agents.map_or("-".to_string(), |a| a.to_string()),
                 r.episodes,
                 pm(r.success_rate, 3),
@@ -414,5 +420,12 @@ mod tests {
         let row: Vec<&str> = lines[1].split_whitespace().collect();
         assert_eq!(&row[row.len() - 5..], ["43", "5", "1", "2", "13"]);
         assert_eq!(row[0], "ippo");
+        // A stochastic evaluation says so in its row; a deterministic one does not.
+        let mut sampled = EvalReport::of(policy_name(ActMode::Sample), "ippo", None, 7, vec![]);
+        sampled.agents = Some(30);
+        let table = EvalReport::table(&[sampled]);
+        let row: Vec<&str> = table.lines().nth(1).unwrap().split_whitespace().collect();
+        assert_eq!(row[..2], ["ippo", "(sampled)"]);
+        assert!(!lines[1].contains("(sampled)"));
     }
 }
