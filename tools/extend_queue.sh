@@ -15,10 +15,7 @@
 set -u
 B=$1; R=$2; STEPS=${STEPS:-1000000}; EVAL_ITERS=${EVAL_ITERS:-}
 Q=$R/jobs.txt
-[ -x "$B" ] || { echo "no binary $B" >&2; exit 1; }
-[ -f "$Q" ] || { echo "no jobs file $Q" >&2; exit 1; }
-run_env() { if [ "${KEEP_CORETYPE:-0}" = 1 ]; then "$@"; else env -u OPENBLAS_CORETYPE "$@"; fi; }
-log() { echo "$(date +%H:%M:%S) $*" >> "$R/queue.log"; }
+. "$(dirname "$0")/queue_common.sh"
 claim() {
   flock "$Q.lock" bash -c '
     while read -r name rest; do

@@ -11,10 +11,7 @@
 set -u
 B=$1; R=$2; STEPS=${STEPS:-300000}
 Q=$R/jobs.txt
-[ -x "$B" ] || { echo "no binary $B" >&2; exit 1; }
-[ -f "$Q" ] || { echo "no jobs file $Q" >&2; exit 1; }
-run_env() { if [ "${KEEP_CORETYPE:-0}" = 1 ]; then "$@"; else env -u OPENBLAS_CORETYPE "$@"; fi; }
-log() { echo "$(date +%H:%M:%S) $*" >> "$R/queue.log"; }
+. "$(dirname "$0")/queue_common.sh"
 lane() {
   while true; do
     job=$(flock "$Q.lock" bash -c "head -1 '$Q'; sed -i 1d '$Q'")
