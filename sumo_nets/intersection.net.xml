@@ -50,7 +50,7 @@
         <lane id=":c_3_0" index="0" speed="11.19" length="28.64" width="3.50" shape="-1.75,17.00 -0.06,10.34 4.31,4.31 10.34,-0.06 17.00,-1.75"/>
     </edge>
     <edge id=":c_4" function="internal">
-        <lane id=":c_4_0" index="0" speed="4.60" length="41.01" width="3.50" shape="-1.75,17.00 -1.81,16.00 -1.97,15.00 -2.23,14.00 -2.56,13.00 -2.95,12.00 -3.38,11.00 -3.80,10.00 -4.19,9.00 -4.52,8.00 -4.78,7.00 -4.94,6.00 -5.00,5.00 -4.90,4.02 -4.62,3.09 -4.16,2.22 -3.54,1.46 -2.78,0.84 -1.91,0.38 -0.98,0.10 0.00,0.00 0.98,0.10 1.91,0.38 2.78,0.84 3.54,1.46 4.16,2.22 4.62,3.09 4.90,4.02 5.00,5.00 4.94,5.62 4.78,6.25 4.52,6.88 4.19,7.50 3.80,8.12 3.38,8.75 2.95,9.38 2.56,10.00 2.23,10.62 1.97,11.25 1.81,11.88 1.75,12.50 1.75,17.00"/>
+        <lane id=":c_4_0" index="0" speed="4.39" length="10.99" width="3.50" shape="-1.75,17.00 -1.72,16.54 -1.63,16.09 -1.48,15.66 -1.28,15.25 -1.03,14.87 -0.72,14.53 -0.38,14.22 0.00,13.97 0.41,13.77 0.84,13.62 1.29,13.53 1.75,13.50 2.21,13.53 2.66,13.62 3.09,13.77 3.50,13.97 3.88,14.22 4.22,14.53 4.53,14.87 4.78,15.25 4.98,15.66 5.13,16.09 5.22,16.54 5.25,17.00"/>
     </edge>
     <edge id=":c_5" function="internal">
         <lane id=":c_5_0" index="0" speed="9.19" length="18.95" width="3.50" shape="17.00,5.25 11.86,5.98 8.19,8.19 5.98,11.86 5.25,17.00"/>
@@ -63,7 +63,7 @@
         <lane id=":c_8_0" index="0" speed="11.19" length="28.64" width="3.50" shape="17.00,1.75 10.34,0.06 4.31,-4.31 -0.06,-10.34 -1.75,-17.00"/>
     </edge>
     <edge id=":c_9" function="internal">
-        <lane id=":c_9_0" index="0" speed="4.60" length="41.01" width="3.50" shape="17.00,1.75 16.00,1.81 15.00,1.97 14.00,2.23 13.00,2.56 12.00,2.95 11.00,3.38 10.00,3.80 9.00,4.19 8.00,4.52 7.00,4.78 6.00,4.94 5.00,5.00 4.02,4.90 3.09,4.62 2.22,4.16 1.46,3.54 0.84,2.78 0.38,1.91 0.10,0.98 0.00,0.00 0.10,-0.98 0.38,-1.91 0.84,-2.78 1.46,-3.54 2.22,-4.16 3.09,-4.62 4.02,-4.90 5.00,-5.00 5.62,-4.94 6.25,-4.78 6.88,-4.52 7.50,-4.19 8.12,-3.80 8.75,-3.38 9.38,-2.95 10.00,-2.56 10.62,-2.23 11.25,-1.97 11.88,-1.81 12.50,-1.75 17.00,-1.75"/>
+        <lane id=":c_9_0" index="0" speed="4.39" length="10.99" width="3.50" shape="17.00,1.75 16.54,1.72 16.09,1.63 15.66,1.48 15.25,1.28 14.87,1.03 14.53,0.72 14.22,0.38 13.97,0.00 13.77,-0.41 13.62,-0.84 13.53,-1.29 13.50,-1.75 13.53,-2.21 13.62,-2.66 13.77,-3.09 13.97,-3.50 14.22,-3.88 14.53,-4.22 14.87,-4.53 15.25,-4.78 15.66,-4.98 16.09,-5.13 16.54,-5.22 17.00,-5.25"/>
     </edge>
     <edge id=":c_10" function="internal">
         <lane id=":c_10_0" index="0" speed="9.19" length="18.95" width="3.50" shape="5.25,-17.00 5.98,-11.86 8.19,-8.19 11.86,-5.98 17.00,-5.25"/>
@@ -76,7 +76,7 @@
         <lane id=":c_13_0" index="0" speed="11.19" length="28.64" width="3.50" shape="1.75,-17.00 0.06,-10.34 -4.31,-4.31 -10.34,0.06 -17.00,1.75"/>
     </edge>
     <edge id=":c_14" function="internal">
-        <lane id=":c_14_0" index="0" speed="4.60" length="41.01" width="3.50" shape="1.75,-17.00 1.81,-16.00 1.97,-15.00 2.23,-14.00 2.56,-13.00 2.95,-12.00 3.38,-11.00 3.80,-10.00 4.19,-9.00 4.52,-8.00 4.78,-7.00 4.94,-6.00 5.00,-5.00 4.90,-4.02 4.62,-3.09 4.16,-2.22 3.54,-1.46 2.78,-0.84 1.91,-0.38 0.98,-0.10 0.00,0.00 -0.98,-0.10 -1.91,-0.38 -2.78,-0.84 -3.54,-1.46 -4.16,-2.22 -4.62,-3.09 -4.90,-4.02 -5.00,-5.00 -4.94,-5.62 -4.78,-6.25 -4.52,-6.88 -4.19,-7.50 -3.80,-8.12 -3.38,-8.75 -2.95,-9.38 -2.56,-10.00 -2.23,-10.62 -1.97,-11.25 -1.81,-11.88 -1.75,-12.50 -1.75,-17.00"/>
+        <lane id=":c_14_0" index="0" speed="4.39" length="10.99" width="3.50" shape="1.75,-17.00 1.72,-16.54 1.63,-16.09 1.48,-15.66 1.28,-15.25 1.03,-14.87 0.72,-14.53 0.38,-14.22 0.00,-13.97 -0.41,-13.77 -0.84,-13.62 -1.29,-13.53 -1.75,-13.50 -2.21,-13.53 -2.66,-13.62 -3.09,-13.77 -3.50,-13.97 -3.88,-14.22 -4.22,-14.53 -4.53,-14.87 -4.78,-15.25 -4.98,-15.66 -5.13,-16.09 -5.22,-16.54 -5.25,-17.00"/>
     </edge>
     <edge id=":c_15" function="internal">
         <lane id=":c_15_0" index="0" speed="9.19" length="18.95" width="3.50" shape="-17.00,-5.25 -11.86,-5.98 -8.19,-8.19 -5.98,-11.86 -5.25,-17.00"/>
@@ -89,7 +89,7 @@
         <lane id=":c_18_0" index="0" speed="11.19" length="28.64" width="3.50" shape="-17.00,-1.75 -10.34,-0.06 -4.31,4.31 0.06,10.34 1.75,17.00"/>
     </edge>
     <edge id=":c_19" function="internal">
-        <lane id=":c_19_0" index="0" speed="4.60" length="41.01" width="3.50" shape="-17.00,-1.75 -16.00,-1.81 -15.00,-1.97 -14.00,-2.23 -13.00,-2.56 -12.00,-2.95 -11.00,-3.38 -10.00,-3.80 -9.00,-4.19 -8.00,-4.52 -7.00,-4.78 -6.00,-4.94 -5.00,-5.00 -4.02,-4.90 -3.09,-4.62 -2.22,-4.16 -1.46,-3.54 -0.84,-2.78 -0.38,-1.91 -0.10,-0.98 0.00,0.00 -0.10,0.98 -0.38,1.91 -0.84,2.78 -1.46,3.54 -2.22,4.16 -3.09,4.62 -4.02,4.90 -5.00,5.00 -5.62,4.94 -6.25,4.78 -6.88,4.52 -7.50,4.19 -8.12,3.80 -8.75,3.38 -9.38,2.95 -10.00,2.56 -10.62,2.23 -11.25,1.97 -11.88,1.81 -12.50,1.75 -17.00,1.75"/>
+        <lane id=":c_19_0" index="0" speed="4.39" length="10.99" width="3.50" shape="-17.00,-1.75 -16.54,-1.72 -16.09,-1.63 -15.66,-1.48 -15.25,-1.28 -14.87,-1.03 -14.53,-0.72 -14.22,-0.38 -13.97,0.00 -13.77,0.41 -13.62,0.84 -13.53,1.29 -13.50,1.75 -13.53,2.21 -13.62,2.66 -13.77,3.09 -13.97,3.50 -14.22,3.88 -14.53,4.22 -14.87,4.53 -15.25,4.78 -15.66,4.98 -16.09,5.13 -16.54,5.22 -17.00,5.25"/>
     </edge>
 
     <edge id="e_in" from="e" to="c" priority="-1">
@@ -135,42 +135,42 @@
     <connection from="e_in" to="w_out" fromLane="0" toLane="0" via=":c_6_0" dir="s" state="M"/>
     <connection from="e_in" to="w_out" fromLane="1" toLane="1" via=":c_6_1" dir="s" state="M"/>
     <connection from="e_in" to="s_out" fromLane="1" toLane="1" via=":c_8_0" dir="l" state="M"/>
-    <connection from="e_in" to="e_out" fromLane="1" toLane="1" via=":c_9_0" dir="t" state="M"/>
+    <connection from="e_in" to="e_out" fromLane="1" toLane="0" via=":c_9_0" dir="t" state="M"/>
     <connection from="n_in" to="w_out" fromLane="0" toLane="0" via=":c_0_0" dir="r" state="M"/>
     <connection from="n_in" to="s_out" fromLane="0" toLane="0" via=":c_1_0" dir="s" state="M"/>
     <connection from="n_in" to="s_out" fromLane="1" toLane="1" via=":c_1_1" dir="s" state="M"/>
     <connection from="n_in" to="e_out" fromLane="1" toLane="1" via=":c_3_0" dir="l" state="M"/>
-    <connection from="n_in" to="n_out" fromLane="1" toLane="1" via=":c_4_0" dir="t" state="M"/>
+    <connection from="n_in" to="n_out" fromLane="1" toLane="0" via=":c_4_0" dir="t" state="M"/>
     <connection from="s_in" to="e_out" fromLane="0" toLane="0" via=":c_10_0" dir="r" state="M"/>
     <connection from="s_in" to="n_out" fromLane="0" toLane="0" via=":c_11_0" dir="s" state="M"/>
     <connection from="s_in" to="n_out" fromLane="1" toLane="1" via=":c_11_1" dir="s" state="M"/>
     <connection from="s_in" to="w_out" fromLane="1" toLane="1" via=":c_13_0" dir="l" state="M"/>
-    <connection from="s_in" to="s_out" fromLane="1" toLane="1" via=":c_14_0" dir="t" state="M"/>
+    <connection from="s_in" to="s_out" fromLane="1" toLane="0" via=":c_14_0" dir="t" state="M"/>
     <connection from="w_in" to="s_out" fromLane="0" toLane="0" via=":c_15_0" dir="r" state="M"/>
     <connection from="w_in" to="e_out" fromLane="0" toLane="0" via=":c_16_0" dir="s" state="M"/>
     <connection from="w_in" to="e_out" fromLane="1" toLane="1" via=":c_16_1" dir="s" state="M"/>
     <connection from="w_in" to="n_out" fromLane="1" toLane="1" via=":c_18_0" dir="l" state="M"/>
-    <connection from="w_in" to="w_out" fromLane="1" toLane="1" via=":c_19_0" dir="t" state="M"/>
+    <connection from="w_in" to="w_out" fromLane="1" toLane="0" via=":c_19_0" dir="t" state="M"/>
 
     <connection from=":c_0" to="w_out" fromLane="0" toLane="0" dir="r" state="M"/>
     <connection from=":c_1" to="s_out" fromLane="0" toLane="0" dir="s" state="M"/>
     <connection from=":c_1" to="s_out" fromLane="1" toLane="1" dir="s" state="M"/>
     <connection from=":c_3" to="e_out" fromLane="0" toLane="1" dir="l" state="M"/>
-    <connection from=":c_4" to="n_out" fromLane="0" toLane="1" dir="t" state="M"/>
+    <connection from=":c_4" to="n_out" fromLane="0" toLane="0" dir="t" state="M"/>
     <connection from=":c_5" to="n_out" fromLane="0" toLane="0" dir="r" state="M"/>
     <connection from=":c_6" to="w_out" fromLane="0" toLane="0" dir="s" state="M"/>
     <connection from=":c_6" to="w_out" fromLane="1" toLane="1" dir="s" state="M"/>
     <connection from=":c_8" to="s_out" fromLane="0" toLane="1" dir="l" state="M"/>
-    <connection from=":c_9" to="e_out" fromLane="0" toLane="1" dir="t" state="M"/>
+    <connection from=":c_9" to="e_out" fromLane="0" toLane="0" dir="t" state="M"/>
     <connection from=":c_10" to="e_out" fromLane="0" toLane="0" dir="r" state="M"/>
     <connection from=":c_11" to="n_out" fromLane="0" toLane="0" dir="s" state="M"/>
     <connection from=":c_11" to="n_out" fromLane="1" toLane="1" dir="s" state="M"/>
     <connection from=":c_13" to="w_out" fromLane="0" toLane="1" dir="l" state="M"/>
-    <connection from=":c_14" to="s_out" fromLane="0" toLane="1" dir="t" state="M"/>
+    <connection from=":c_14" to="s_out" fromLane="0" toLane="0" dir="t" state="M"/>
     <connection from=":c_15" to="s_out" fromLane="0" toLane="0" dir="r" state="M"/>
     <connection from=":c_16" to="e_out" fromLane="0" toLane="0" dir="s" state="M"/>
     <connection from=":c_16" to="e_out" fromLane="1" toLane="1" dir="s" state="M"/>
     <connection from=":c_18" to="n_out" fromLane="0" toLane="1" dir="l" state="M"/>
-    <connection from=":c_19" to="w_out" fromLane="0" toLane="1" dir="t" state="M"/>
+    <connection from=":c_19" to="w_out" fromLane="0" toLane="0" dir="t" state="M"/>
 
 </net>

@@ -21,12 +21,11 @@ pub const TURN_RADIUS: f64 = 10.0;
 const JUNCTION_BORDER: f64 = 7.0 + TURN_RADIUS;
 /// Lateral offset of the inner lanes (index 1) from the centre line.
 const INNER_LANE_OFFSET: f64 = 1.75;
-/// Radius of the U-turn loop.
-const UTURN_RADIUS: f64 = 5.0;
-/// How far into the junction the U-turn loop's centre lies.
-const UTURN_DEPTH: f64 = 12.0;
-/// Straight run at the end of a U-turn, so the car leaves the junction aligned with its lane.
-const UTURN_EXIT_STRAIGHT: f64 = 4.5;
+/// Radius of the U-turn: half the distance from the incoming inner lane (1.75 m on one side of
+/// the centre line) to the outgoing outer lane (5.25 m on the other).
+const UTURN_RADIUS: f64 = 3.5;
+/// Points on the U-turn's half circle.
+const UTURN_POINTS: usize = 24;
 
 /// Arms in counter-clockwise order, with the direction from the centre to their end.
 const ARMS: [(&str, f64, f64); 4] = [
@@ -60,25 +59,31 @@ pub fn plain() -> PlainNet {
         net.connect(&from, 1, &straight, 1);
         net.connect(&from, 1, &left, 1);
         let (_, dx, dy) = ARMS[i];
-        net.connect_shaped(&from, 1, &back, 1, uturn_shape(dx, dy));
+        net.connect_shaped(&from, 1, &back, 0, uturn_shape(dx, dy));
     }
     net
 }
 
-/// The U-turn of the arm pointing `(dx, dy)` from the centre, as a keyhole loop inside the
-/// junction: a swerve to the right, a loop of radius [`UTURN_RADIUS`] to the left, a swerve
-/// back and a straight run out.
+/// The U-turn of the arm pointing `(dx, dy)` from the centre: a half circle of radius
+/// [`UTURN_RADIUS`] at the junction's mouth, from the incoming inner lane to the outgoing
+/// outer lane.
 ///
-/// netconvert's own U-turn is a half circle of radius 1.75 m at the junction's mouth (the
-/// distance between the two inner lanes): a 4.5 m car cannot follow it, and when its front
-/// reaches the outgoing lane its body still lies across the centre line, so a car that
-/// follows its lane would be out of road there (README "Environment"). netconvert 1.15
-/// cannot take this shape itself (it cuts a custom shape where it meets the junction's
-/// border, and both ends of a U-turn lie on the same border line), so the generator puts
-/// it into the network afterwards.
+/// MetaDrive's U-turn (`InterSection._create_u_turn`) is a two-lane road of half circles at
+/// the mouth: radius 1.75 m from inner lane to inner lane, 5.25 m from outer to outer. A
+/// 4.5 m car cannot follow the 1.75 m one (netconvert's U-turn is the same circle): when its
+/// front reaches the outgoing lane its body still lies across the centre line. This one
+/// starts where the agents' per-lane destinations put U-turns (the inner lane) and ends in
+/// the outer lane, 3.5 m deep into the junction, so it crosses only the mouth's traffic, as
+/// MetaDrive's do. (Until 2026-12-25 the U-turn was a keyhole that swerved right across
+/// the outer lane's path and looped at the junction's centre, 12 m deep: 0.21-0.33 of the
+/// U-turning cars of trained policies arrived, against 0.50-0.95 for the other
+/// manoeuvres.) netconvert 1.15 cannot take a custom U-turn shape itself (it cuts a custom
+/// shape where it meets the junction's border, and both ends of a U-turn lie on the same
+/// border line), so the generator puts it into the network afterwards.
 fn uturn_shape(dx: f64, dy: f64) -> Vec<Point> {
     // Arm frame: u runs from the junction's border towards the centre, v across, with the
-    // incoming inner lane at v = -1.75 and the outgoing one at v = +1.75.
+    // incoming inner lane at v = -1.75 and the outgoing lanes at v = +1.75 (inner) and
+    // +5.25 (outer). The circle's centre is on the border at v = +1.75.
     let to_world = |u: f64, v: f64| {
         let (nx, ny) = (dy, -dx);
         Point::new(
@@ -86,24 +91,11 @@ fn uturn_shape(dx: f64, dy: f64) -> Vec<Point> {
             dy * (JUNCTION_BORDER - u) + ny * v,
         )
     };
-    let blend = |t: f64| (1.0 - (std::f64::consts::PI * t).cos()) / 2.0;
-    let (r, c, w) = (UTURN_RADIUS, UTURN_DEPTH, INNER_LANE_OFFSET);
-    let mut pts = Vec::new();
-    const SWERVE_POINTS: usize = 12;
-    for k in 0..SWERVE_POINTS {
-        let t = k as f64 / SWERVE_POINTS as f64;
-        pts.push(to_world(c * t, -w - (r - w) * blend(t)));
-    }
-    const LOOP_POINTS: usize = 16;
-    for k in 0..LOOP_POINTS {
-        let phi = std::f64::consts::PI * k as f64 / LOOP_POINTS as f64;
-        pts.push(to_world(c + r * phi.sin(), -r * phi.cos()));
-    }
-    let back = c - UTURN_EXIT_STRAIGHT;
-    for k in 0..=SWERVE_POINTS {
-        let t = k as f64 / SWERVE_POINTS as f64;
-        pts.push(to_world(c - back * t, r - (r - w) * blend(t)));
-    }
-    pts.push(to_world(0.0, w));
-    pts
+    let (r, w) = (UTURN_RADIUS, INNER_LANE_OFFSET);
+    (0..=UTURN_POINTS)
+        .map(|k| {
+            let phi = std::f64::consts::PI * k as f64 / UTURN_POINTS as f64;
+            to_world(r * phi.sin(), w - r * phi.cos())
+        })
+        .collect()
 }
