@@ -99,3 +99,34 @@ fn uturn_shape(dx: f64, dy: f64) -> Vec<Point> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_u_turn_is_a_half_circle_at_the_mouth_from_the_inner_to_the_outer_lane() {
+        // The north arm: the junction's border is the line y = JUNCTION_BORDER, the incoming
+        // lanes lie at x < 0 (inner at -1.75) and the outgoing ones at x > 0 (outer at 5.25).
+        let shape = uturn_shape(0.0, 1.0);
+        let (first, last) = (shape[0], shape[shape.len() - 1]);
+        assert!((first.x + 1.75).abs() < 1e-9 && (first.y - JUNCTION_BORDER).abs() < 1e-9);
+        assert!((last.x - 5.25).abs() < 1e-9 && (last.y - JUNCTION_BORDER).abs() < 1e-9);
+        for p in &shape {
+            let from_centre = (p.x - 1.75).hypot(p.y - JUNCTION_BORDER);
+            assert!(
+                (from_centre - UTURN_RADIUS).abs() < 1e-9,
+                "{p:?} is off the circle"
+            );
+            assert!(
+                p.y <= JUNCTION_BORDER + 1e-9,
+                "{p:?} lies outside the junction"
+            );
+        }
+        let deepest = shape
+            .iter()
+            .map(|p| JUNCTION_BORDER - p.y)
+            .fold(f64::MIN, f64::max);
+        assert!((deepest - UTURN_RADIUS).abs() < 1e-9);
+    }
+}
