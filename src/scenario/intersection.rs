@@ -74,10 +74,10 @@ pub fn plain() -> PlainNet {
 /// front reaches the outgoing lane its body still lies across the centre line. This one
 /// starts where the agents' per-lane destinations put U-turns (the inner lane) and ends in
 /// the outer lane, 3.5 m deep into the junction, so it crosses only the mouth's traffic, as
-/// MetaDrive's do. (Until 2026-12-25 the U-turn was a keyhole that swerved right across
-/// the outer lane's path and looped at the junction's centre, 12 m deep: 0.21-0.33 of the
-/// U-turning cars of trained policies arrived, against 0.50-0.95 for the other
-/// manoeuvres.) netconvert 1.15 cannot take a custom U-turn shape itself (it cuts a custom
+/// MetaDrive's do; it is like theirs in place and shape, not in size or lane count. (Until
+/// 2026-12-25 the U-turn was a keyhole that swerved right towards the outer lane's path and
+/// looped to the junction's centre, 17 m deep: 0.21-0.33 of the U-turning cars of trained
+/// policies arrived, against 0.50-0.95 for the other manoeuvres.) netconvert 1.15 cannot take a custom U-turn shape itself (it cuts a custom
 /// shape where it meets the junction's border, and both ends of a U-turn lie on the same
 /// border line), so the generator puts it into the network afterwards.
 fn uturn_shape(dx: f64, dy: f64) -> Vec<Point> {
@@ -128,5 +128,41 @@ mod tests {
             .map(|p| JUNCTION_BORDER - p.y)
             .fold(f64::MIN, f64::max);
         assert!((deepest - UTURN_RADIUS).abs() < 1e-9);
+    }
+
+    #[test]
+    fn every_arm_has_one_u_turn_from_its_inner_lane_to_its_outer_lane_at_the_mouth() {
+        let net = plain();
+        for (arm, dx, dy) in ARMS {
+            let (from, to) = (format!("{arm}_in"), format!("{arm}_out"));
+            let uturns: Vec<_> = net
+                .connections
+                .iter()
+                .filter(|c| c.from == from && c.to == to)
+                .collect();
+            assert_eq!(uturns.len(), 1, "{arm}: U-turns {uturns:?}");
+            let c = uturns[0];
+            // SUMO's lane 0 is the rightmost: the incoming inner lane is 1, the outgoing outer 0.
+            assert_eq!((c.from_lane, c.to_lane), (1, 0), "{arm}");
+            let shape = c.internal_shape.as_ref().expect("a shaped U-turn");
+            // Lane centres on the junction's border: the incoming inner lane 1.75 m right of
+            // the centre line (facing the centre), the outgoing outer one 5.25 m left of it.
+            let on_border = |across: f64| {
+                let (lx, ly) = (dy, -dx); // to the left when facing the centre
+                (
+                    dx * JUNCTION_BORDER + lx * across,
+                    dy * JUNCTION_BORDER + ly * across,
+                )
+            };
+            for (p, (x, y)) in [
+                (shape[0], on_border(-1.75)),
+                (shape[shape.len() - 1], on_border(5.25)),
+            ] {
+                assert!(
+                    (p.x - x).abs() < 1e-9 && (p.y - y).abs() < 1e-9,
+                    "{arm}: {p:?} against ({x}, {y})"
+                );
+            }
+        }
     }
 }
