@@ -4,20 +4,12 @@ eval JSONs only: per learner and checkpoint (300k from the protocol's folders, 5
 from this one) the mean ± std over the seeds that reached 1 M for all three learners, the
 unfinished and crashed shares of the spawned cars (pooled over those seeds), and RULE.md's two readings.
 Run from the repository's root: python3 docs/results/606da6a/int-1m/tables.py"""
-import json, os, statistics
+import os, statistics, sys
 
-R = "docs/results"
+sys.path.insert(0, "docs/results")
+from protocol import LEARNERS, R, fmt, print_traco_verdict, protocol_300k, read  # noqa: E402
+
 H = f"{R}/606da6a/int-1m"
-LEARNERS = [("TraCo", "traco-dret"), ("TraCo-nocaf", "traco-nocaf"), ("IPPO", "ippo")]
-
-
-def protocol_300k(name, seed):
-    """The committed 300k evaluation of NAME's seed (the folders of the protocol's tables)."""
-    if seed == 4:
-        return f"{R}/606da6a/int-seed4/eval-{name}-s4-300k.json"
-    if name == "traco-dret" or (name == "ippo" and seed == 3):
-        return f"{R}/606da6a/int-dret/eval-{name}-s{seed}-300k.json"
-    return f"{R}/606da6a/int-oldend/eval-{name}-s{seed}-300k.json"
 
 
 def at(name, seed, ck):
@@ -25,17 +17,6 @@ def at(name, seed, ck):
         return protocol_300k(name, seed)
     suffix = {"500k": "iter-1000", "750k": "iter-1500", "1M": "last"}[ck]
     return f"{H}/eval-{name}-s{seed}-{suffix}.json"
-
-
-def read(path):
-    r = json.load(open(path))["results"][0]
-    return r["success_rate"]["mean"], r["truncated"], r["crashes"], r["spawned"]
-
-
-def fmt(values):
-    if len(values) == 1:
-        return f"{values[0]:.3f}"
-    return f"{statistics.mean(values):.3f} ± {statistics.stdev(values):.3f}"
 
 
 seeds = [s for s in range(5) if all(os.path.exists(at(n, s, "1M")) for _, n in LEARNERS)]
@@ -67,14 +48,4 @@ for l, n in LEARNERS:
     helps = statistics.mean(a) > statistics.mean(b) and up >= len(a) - 1
     print(f"- {l}: 1 M {statistics.mean(a):.3f} against 300k {statistics.mean(b):.3f}, above in {up} of {len(a)}: "
           f"training longer {'helps' if helps else 'does not help by the rule'}")
-t = table[("traco-dret", "1M")]
-verdicts = []
-for l, n in LEARNERS[1:]:
-    o = table[(n, "1M")]
-    up = sum(x > y for x, y in zip(t, o))
-    verdicts.append((statistics.mean(t) > statistics.mean(o), up >= len(t) - 1))
-    print(f"- TraCo against {l} at 1 M: {statistics.mean(t):.3f} against {statistics.mean(o):.3f}, above in {up} of {len(t)}")
-if all(m for m, _ in verdicts):
-    print("- issue 11's intersection target at 1 M: " + ("settled" if all(p for _, p in verdicts) else "met in the mean only"))
-else:
-    print("- issue 11's intersection target at 1 M: missed")
+print_traco_verdict({n: table[(n, "1M")] for _, n in LEARNERS}, "at 1 M")

@@ -5,39 +5,20 @@ learners, the new net's 300k and 150k evaluations, the keyhole net's protocol ru
 seeds and their checkpoints evaluated unchanged on the new net (zero-shot/); the unfinished and
 crashed shares of the spawned cars (pooled over the seeds); and RULE.md's reading once three
 seeds are done. Run from the repository's root: python3 docs/results/f35c7ef/int-uturn/tables.py"""
-import json, os, statistics
+import os, statistics, sys
 
-R = "docs/results"
+sys.path.insert(0, "docs/results")
+from protocol import LEARNERS, R, fmt, print_traco_verdict, protocol_300k, read  # noqa: E402
+
 H = f"{R}/f35c7ef/int-uturn"
-LEARNERS = [("TraCo", "traco-dret"), ("TraCo-nocaf", "traco-nocaf"), ("IPPO", "ippo")]
-
-
-def keyhole(name, seed):
-    """The committed 300k evaluation of NAME's seed on the keyhole net (the protocol's folders)."""
-    if seed == 4:
-        return f"{R}/606da6a/int-seed4/eval-{name}-s4-300k.json"
-    if name == "traco-dret" or (name == "ippo" and seed == 3):
-        return f"{R}/606da6a/int-dret/eval-{name}-s{seed}-300k.json"
-    return f"{R}/606da6a/int-oldend/eval-{name}-s{seed}-300k.json"
 
 
 ARMS = [
     ("new net, 300k", lambda n, s: f"{H}/eval-{n}-s{s}-300k.json"),
     ("new net, 150k", lambda n, s: f"{H}/eval-{n}-s{s}-150k.json"),
-    ("keyhole net, 300k", keyhole),
+    ("keyhole net, 300k", protocol_300k),
     ("keyhole net's 300k checkpoint on the new net", lambda n, s: f"{H}/zero-shot/eval-{n}-s{s}-300k.json"),
 ]
-
-
-def read(path):
-    r = json.load(open(path))["results"][0]
-    return r["success_rate"]["mean"], r["truncated"], r["crashes"], r["spawned"]
-
-
-def fmt(values):
-    if len(values) == 1:
-        return f"{values[0]:.3f}"
-    return f"{statistics.mean(values):.3f} ± {statistics.stdev(values):.3f}"
 
 
 new = ARMS[0][1]
@@ -45,7 +26,12 @@ done = {n: [s for s in range(5) if os.path.exists(new(n, s))] for _, n in LEARNE
 seeds = [s for s in range(5) if all(s in done[n] for _, n in LEARNERS)]
 print("Seeds done on the new net per learner:", ", ".join(f"{l} {done[n]}" for l, n in LEARNERS))
 shown = seeds or sorted(set(s for v in done.values() for s in v))
-label = "" if len(seeds) >= 3 else " (partial: fewer than 3 seeds done for all three learners, no reading)"
+if len(seeds) >= 5:
+    label = ""
+elif len(seeds) >= 3:
+    label = " (interim: RULE.md reads the verdict at five seeds)"
+else:
+    label = " (partial: fewer than 3 seeds done for all three learners, no reading)"
 print(f"\nIntersection, 10 held-out episodes, seeds {shown}{label}:\n")
 print("| learner | net and checkpoint | success (mean ± std over seeds) | per seed | unfinished / spawned | crashed / spawned |")
 print("|---|---|---|---|---|---|")
@@ -64,18 +50,8 @@ for l, n in LEARNERS:
               f"{sum(r[1] for r in rows) / spawned:.2f} | {sum(r[2] for r in rows) / spawned:.2f} |")
 if len(seeds) < 3:
     raise SystemExit
-print("\nRULE.md's reading (new net, 300k):")
-t = table[("traco-dret", "new net, 300k")]
-verdicts = []
-for l, n in LEARNERS[1:]:
-    o = table[(n, "new net, 300k")]
-    up = sum(x > y for x, y in zip(t, o))
-    verdicts.append((statistics.mean(t) > statistics.mean(o), up >= len(t) - 1))
-    print(f"- TraCo against {l}: {statistics.mean(t):.3f} against {statistics.mean(o):.3f}, above in {up} of {len(t)}")
-if all(m for m, _ in verdicts):
-    print("- issue 11's intersection target on the new net: " + ("settled" if all(p for _, p in verdicts) else "met in the mean only"))
-else:
-    print("- issue 11's intersection target on the new net: missed")
+print(f"\nRULE.md's reading (new net, 300k){label}:")
+print_traco_verdict({n: table[(n, "new net, 300k")] for _, n in LEARNERS}, "on the new net")
 for l, n in LEARNERS:
     a, b = table[(n, "new net, 300k")], table[(n, "keyhole net, 300k")]
     print(f"- {l}: new net {statistics.mean(a):.3f} against keyhole net {statistics.mean(b):.3f}, "
