@@ -25,7 +25,7 @@ new = ARMS[0][1]
 done = {n: [s for s in range(5) if os.path.exists(new(n, s))] for _, n in LEARNERS}
 seeds = [s for s in range(5) if all(s in done[n] for _, n in LEARNERS)]
 print("Seeds done on the new net per learner:", ", ".join(f"{l} {done[n]}" for l, n in LEARNERS))
-shown = seeds or sorted(set(s for v in done.values() for s in v))
+shown = seeds if len(seeds) >= 3 else sorted(set(s for v in done.values() for s in v))
 if len(seeds) >= 5:
     label = ""
 elif len(seeds) >= 3:
