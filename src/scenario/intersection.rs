@@ -77,9 +77,10 @@ pub fn plain() -> PlainNet {
 /// MetaDrive's do; it is like theirs in place and shape, not in size or lane count. (Until
 /// 2026-12-25 the U-turn was a keyhole that swerved right towards the outer lane's path and
 /// looped to the junction's centre, 17 m deep: 0.21-0.33 of the U-turning cars of trained
-/// policies arrived, against 0.50-0.95 for the other manoeuvres.) netconvert 1.15 cannot take a custom U-turn shape itself (it cuts a custom
-/// shape where it meets the junction's border, and both ends of a U-turn lie on the same
-/// border line), so the generator puts it into the network afterwards.
+/// policies arrived, against 0.50-0.95 for the other manoeuvres.) netconvert 1.15 cannot
+/// take a custom U-turn shape itself (it cuts a custom shape where it meets the junction's
+/// border, and both ends of a U-turn lie on the same border line), so the generator puts it
+/// into the network afterwards.
 fn uturn_shape(dx: f64, dy: f64) -> Vec<Point> {
     // Arm frame: u runs from the junction's border towards the centre, v across, with the
     // incoming inner lane at v = -1.75 and the outgoing lanes at v = +1.75 (inner) and

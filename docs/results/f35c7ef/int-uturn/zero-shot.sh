@@ -8,16 +8,12 @@
 # (Run on 2026-12-25 from a worktree of commit 0861c6e, whose sumo_nets/intersection.net.xml is
 # byte-identical to f35c7ef's.)
 cd /work/main
+. docs/results/protocol_runs.sh
 D=docs/results/f35c7ef/int-uturn/zero-shot
 mkdir -p $D
 for learner in "$@"; do
   for s in 0 1 2 3 4; do
-    case $learner-$s in
-      ippo-[012]) run=runs/int-oldend/ippo-s$s;; ippo-3) run=runs/int-dret/ippo-s3;;
-      traco-dret-[0-3]) run=runs/int-dret/traco-dret-s$s;;
-      traco-nocaf-[0-3]) run=runs/int-oldend/traco-nocaf-s$s;;
-      *-4) run=runs/int-seed4/$learner-s4;;
-    esac
+    run=$(protocol_run $learner $s) || exit 1
     copy=runs/uturn-zero/$learner-s$s
     mkdir -p $copy/checkpoints
     cp $run/checkpoints/iter-000600.ckpt $copy/checkpoints/
