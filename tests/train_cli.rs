@@ -344,6 +344,64 @@ fn a_baseline_evaluates_on_a_net_alone() {
     assert!(err.contains("--baseline"), "{err}");
 }
 
+/// `eval --run R --net N`: the run's policy on another net. An intersection run, evaluated
+/// on the keyhole intersection kept in docs/results/nets/ (the same scenario: the run's spec
+/// stays), on the parking lot (another scenario with the intersection's observation layout:
+/// the run's spec is dropped for the parking lot's own) and on the tollgate (another layout:
+/// a clear error). Each report names its net and has its own file; the run's own
+/// evaluation is left as it was.
+#[test]
+fn a_run_evaluates_on_another_net() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let net = format!("{root}/sumo_nets/intersection.net.xml");
+    let spec = format!("{root}/configs/scenarios/intersection.toml");
+    let tmp = tempfile::tempdir().unwrap();
+    let config =
+        sumo_config(&net, "ippo", 6).replace("[env]\n", &format!("[env]\nscenario = \"{spec}\"\n"));
+    let cfg = write_config(tmp.path(), &config);
+    let run_dir = tmp.path().join("run");
+    let r = run_dir.to_str().unwrap();
+    ok(&["train", "--config", &cfg, "--out", r]);
+    ok(&["eval", "--run", r, "--episodes", "1"]);
+    let own_path = run_dir.join("eval-last-s1000000.json");
+    let own = std::fs::read(&own_path).unwrap();
+    assert_eq!(read_json(&own_path)["net"], net);
+
+    let keyhole = format!("{root}/docs/results/nets/intersection-keyhole/intersection.net.xml");
+    let (_, stderr) = ok_with_stderr(&["eval", "--run", r, "--net", &keyhole, "--episodes", "1"]);
+    assert!(stderr.contains("on intersection with 6 agents"), "{stderr}");
+    assert!(!stderr.contains("scenario spec"), "{stderr}");
+    let on_keyhole = read_json(&run_dir.join("eval-last-on-intersection-s1000000.json"));
+    assert_eq!(on_keyhole["net"], keyhole);
+    assert_eq!(on_keyhole["results"][0]["algorithm"], "ippo");
+    assert!(
+        on_keyhole["results"][0]["spawned"].as_u64().unwrap() >= 6,
+        "{on_keyhole}"
+    );
+
+    let (_, stderr) = ok_with_stderr(&["eval", "--run", r, "--net", "parking", "--episodes", "1"]);
+    assert!(stderr.contains("on parking with 6 agents"), "{stderr}");
+    assert!(
+        stderr.contains("scenario spec") && stderr.contains(&spec),
+        "the run's spec is said to be dropped:\n{stderr}"
+    );
+    let on_parking = read_json(&run_dir.join("eval-last-on-parking-s1000000.json"));
+    assert_eq!(on_parking["net"], "parking");
+    // The tollgate's observation is another layout (MetaDrive's MATollgate): the policy
+    // cannot read it, said once, and no report is written.
+    let err = fails(&["eval", "--run", r, "--net", "tollgate", "--episodes", "1"]);
+    assert!(err.contains("observation size"), "{err}");
+    assert!(!run_dir.join("eval-last-on-tollgate-s1000000.json").exists());
+    assert_eq!(
+        std::fs::read(&own_path).unwrap(),
+        own,
+        "the run's own report"
+    );
+
+    let err = fails(&["eval", "--run", r, "--net", "/nonexistent/my.net.xml"]);
+    assert!(err.contains("/nonexistent/my.net.xml"), "{err}");
+}
+
 #[test]
 fn errors_are_clear() {
     let tmp = tempfile::tempdir().unwrap();

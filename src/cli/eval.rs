@@ -1,21 +1,23 @@
 //! `traco-sumo eval`: evaluate a run's policy (deterministic: the policy mean; or, with
-//! `--stochastic`, acting as in training) or a
-//! scripted baseline (random, idle, cruise:V, yield:V), on a run's environment or a net; print a table, write JSON, and with several `--agents` the
-//! generalisation curve (CSV and PNG).
+//! `--stochastic`, acting as in training) or a scripted baseline (random, idle, cruise:V,
+//! yield:V), on a run's environment, on a run's environment with another net, or on a net
+//! alone; print a table, write JSON, and with several `--agents` the generalisation curve
+//! (CSV and PNG).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::Args;
-use traco_sumo::env::factory::build_envs;
+use traco_sumo::env::factory::{self, build_envs};
 use traco_sumo::learn::checkpoint::write_atomically;
 use traco_sumo::learn::collector::{EpisodeObserver, ObservedStep, ObserverResult};
 use traco_sumo::learn::eval::{evaluate_baseline, evaluate_checkpoint, Baseline, EvalReport};
 use traco_sumo::learn::plot::{generalisation_curve, GeneralisationPoint};
-use traco_sumo::learn::run::RunDir;
+use traco_sumo::learn::run::{RunConfig, RunDir};
 use traco_sumo::learn::ActMode;
 
+use super::net_arg;
 use super::train::ConfigArgs;
 
 /// Evaluate a trained policy or a scripted baseline.
@@ -24,8 +26,13 @@ pub struct EvalArgs {
     /// The run folder (its environment, its last checkpoint, and where the JSON goes).
     #[arg(long, required_unless_present = "net")]
     pub run: Option<PathBuf>,
-    /// Evaluate on this network instead of a run's (a baseline needs no run folder).
-    #[arg(long, conflicts_with = "run")]
+    /// Evaluate on this network instead of the run's: with --run, the run's policy and
+    /// environment settings on another net (its scenario spec is kept when the net is the
+    /// same scenario, e.g. an older version of it, and dropped otherwise; the net's
+    /// observation layout must be the run's: the intersection, the parking lot and any
+    /// other net share one, the bottleneck and the tollgate have their own); without --run,
+    /// a baseline on the net alone.
+    #[arg(long)]
     pub net: Option<String>,
     /// Agent counts to evaluate at, e.g. `10,20,30,40` (default: the run's).
     #[arg(long, value_delimiter = ',')]
@@ -48,8 +55,9 @@ pub struct EvalArgs {
     /// Same as `--baseline random`.
     #[arg(long, hide = true, conflicts_with = "baseline")]
     pub random: bool,
-    /// Where to write the JSON report (default: RUN/eval-<what>-s<seed>.json, or
-    /// ./eval-<baseline>-s<seed>.json with --net).
+    /// Where to write the JSON report (default: RUN/eval-<what>-s<seed>.json; with --run
+    /// and --net, RUN/eval-<what>-on-<net's name>-s<seed>.json; with --net alone,
+    /// ./eval-<baseline>-s<seed>.json).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// The episode end of the evaluation episodes, whatever end the run trained with
@@ -97,7 +105,8 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     };
     let dir = args.run.as_deref().map(RunDir::open).transpose()?;
     let config = match (&dir, &args.net) {
-        (Some(d), _) => d.read_config()?,
+        (Some(d), None) => d.read_config()?,
+        (Some(d), Some(net)) => on_another_net(d.read_config()?, net)?,
         (None, Some(net)) => {
             anyhow::ensure!(
                 baseline.is_some(),
@@ -138,6 +147,11 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         format!("{tag}-stochastic")
     } else {
         tag
+    };
+    // The run's own evaluations keep their names; one on another net says which.
+    let file_tag = match (&dir, &args.net) {
+        (Some(_), Some(_)) => format!("{tag}-on-{}", config.env_spec().source.short_name()),
+        _ => tag.clone(),
     };
     let counts: Vec<Option<usize>> = if args.agents.is_empty() {
         vec![None]
@@ -195,7 +209,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     let json_path = args
         .out
         .clone()
-        .unwrap_or_else(|| out_dir.join(format!("eval-{tag}-s{}.json", args.seed)));
+        .unwrap_or_else(|| out_dir.join(format!("eval-{file_tag}-s{}.json", args.seed)));
     let json = serde_json::json!({
         "run": dir.as_ref().map(|d| d.root()),
         "net": config.env.net,
@@ -224,7 +238,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
                 efficiency: r.efficiency.mean,
             })
             .collect();
-        let stem = format!("generalization-{tag}-s{}", args.seed);
+        let stem = format!("generalization-{file_tag}-s{}", args.seed);
         let csv_path = out_dir.join(format!("{stem}.csv"));
         let mut csv = String::from(
             "agents,episodes,success_rate,success_std,safety,safety_std,efficiency,efficiency_std\n",
@@ -255,6 +269,34 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         println!("wrote {}", png_path.display());
     }
     Ok(())
+}
+
+/// `eval --run R --net N`: the run's config with N as its net. The run's scenario spec
+/// (spawn edges, destinations) stays when both nets are the same scenario, e.g. a
+/// scenario's net kept from before a change (`docs/results/nets/`); otherwise it belonged
+/// to the run's net and is dropped, so N gets its built-in spec or the generic one.
+fn on_another_net(mut config: RunConfig, net: &str) -> anyhow::Result<RunConfig> {
+    let recorded = if net == factory::SYNTHETIC {
+        net.to_string()
+    } else {
+        net_arg::recorded(&net_arg::resolve_and_announce(Path::new(net))?)
+    };
+    let kind = factory::scenario_kind_of(&recorded);
+    let run_kind = config
+        .env
+        .net
+        .as_deref()
+        .and_then(factory::scenario_kind_of);
+    if kind.is_none() || kind != run_kind {
+        if let Some(spec) = config.env.scenario.take() {
+            eprintln!(
+                "scenario spec: not the run's {} (it is for the run's net), {recorded}'s own",
+                spec.display()
+            );
+        }
+    }
+    config.env.net = Some(recorded);
+    Ok(config)
 }
 
 /// A progress line on stderr: at each episode's end and every few seconds in between.

@@ -421,8 +421,7 @@ mod tests {
         assert_eq!(&row[row.len() - 5..], ["43", "5", "1", "2", "13"]);
         assert_eq!(row[0], "ippo");
         // A stochastic evaluation says so in its row; a deterministic one does not.
-        let mut sampled = EvalReport::of(policy_name(ActMode::Sample), "ippo", None, 7, vec![]);
-        sampled.agents = Some(30);
+        let sampled = EvalReport::of(policy_name(ActMode::Sample), "ippo", Some(30), 7, vec![]);
         let table = EvalReport::table(&[sampled]);
         let row: Vec<&str> = table.lines().nth(1).unwrap().split_whitespace().collect();
         assert_eq!(row[..2], ["ippo", "(sampled)"]);
