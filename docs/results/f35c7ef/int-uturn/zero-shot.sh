@@ -7,7 +7,7 @@
 #   bash docs/results/f35c7ef/int-uturn/zero-shot.sh ippo traco-dret traco-nocaf
 # (Run on 2026-12-25 from a worktree of commit 0861c6e, whose sumo_nets/intersection.net.xml is
 # byte-identical to f35c7ef's.)
-# (Since the commit after 7492ed5, `eval --run RUN --net NET` does this without copies: the run's
+# (Since commit 24c84f5, `eval --run RUN --net NET` does this without copies: the run's
 # config with another net, its report named eval-last-on-<net>-s<seed>.json.)
 cd /work/main
 . docs/results/protocol_runs.sh
