@@ -382,7 +382,9 @@ fn a_run_evaluates_on_another_net() {
     let (_, stderr) = ok_with_stderr(&["eval", "--run", r, "--net", "parking", "--episodes", "1"]);
     assert!(stderr.contains("on parking with 6 agents"), "{stderr}");
     assert!(
-        stderr.contains("scenario spec") && stderr.contains(&spec),
+        stderr.contains("scenario spec")
+            && stderr.contains(&spec)
+            && stderr.contains("the parking scenario's built-in one"),
         "the run's spec is said to be dropped:\n{stderr}"
     );
     let on_parking = read_json(&run_dir.join("eval-last-on-parking-s1000000.json"));
@@ -396,6 +398,28 @@ fn a_run_evaluates_on_another_net() {
         std::fs::read(&own_path).unwrap(),
         own,
         "the run's own report"
+    );
+
+    // The bundled intersection has the keyhole net's file name, so the same default report:
+    // refused before it runs, the keyhole report kept.
+    let keyhole_report = std::fs::read(run_dir.join("eval-last-on-intersection-s1000000.json"));
+    let err = fails(&[
+        "eval",
+        "--run",
+        r,
+        "--net",
+        "intersection",
+        "--episodes",
+        "1",
+    ]);
+    assert!(err.contains("--out") && err.contains(&keyhole), "{err}");
+    assert!(
+        !err.contains("evaluating"),
+        "refused before it runs:\n{err}"
+    );
+    assert_eq!(
+        std::fs::read(run_dir.join("eval-last-on-intersection-s1000000.json")).unwrap(),
+        keyhole_report.unwrap()
     );
 
     let err = fails(&["eval", "--run", r, "--net", "/nonexistent/my.net.xml"]);

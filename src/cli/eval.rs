@@ -27,8 +27,9 @@ pub struct EvalArgs {
     #[arg(long, required_unless_present = "net")]
     pub run: Option<PathBuf>,
     /// Evaluate on this network instead of the run's: with --run, the run's policy and
-    /// environment settings on another net (its scenario spec is kept when the net is the
-    /// same scenario, e.g. an older version of it, and dropped otherwise; the net's
+    /// environment settings on another net (its scenario spec is kept on the run's own net
+    /// and on a net of the same scenario, a file named as the scenario such as an older
+    /// version of it, and dropped otherwise; the net's
     /// observation layout must be the run's: the intersection, the parking lot and any
     /// other net share one, the bottleneck and the tollgate have their own); without --run,
     /// a baseline on the net alone.
@@ -56,8 +57,9 @@ pub struct EvalArgs {
     #[arg(long, hide = true, conflicts_with = "baseline")]
     pub random: bool,
     /// Where to write the JSON report (default: RUN/eval-<what>-s<seed>.json; with --run
-    /// and --net, RUN/eval-<what>-on-<net's name>-s<seed>.json; with --net alone,
-    /// ./eval-<baseline>-s<seed>.json).
+    /// and --net, RUN/eval-<what>-on-<net's file name>-s<seed>.json; with --net alone,
+    /// ./eval-<baseline>-s<seed>.json; a default file that holds an evaluation on another
+    /// net is refused, not replaced).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// The episode end of the evaluation episodes, whatever end the run trained with
@@ -150,8 +152,23 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     };
     // The run's own evaluations keep their names; one on another net says which.
     let file_tag = match (&dir, &args.net) {
-        (Some(_), Some(_)) => format!("{tag}-on-{}", config.env_spec().source.short_name()),
+        (Some(_), Some(net)) if net == factory::SYNTHETIC => format!("{tag}-on-{net}"),
+        (Some(_), Some(_)) => format!(
+            "{tag}-on-{}",
+            factory::net_stem(Path::new(config.env.net.as_deref().unwrap_or_default()))
+        ),
         _ => tag.clone(),
+    };
+    let out_dir = dir
+        .as_ref()
+        .map_or_else(|| PathBuf::from("."), |d| d.root().to_path_buf());
+    let json_path = match &args.out {
+        Some(out) => out.clone(),
+        None => {
+            let path = out_dir.join(format!("eval-{file_tag}-s{}.json", args.seed));
+            refuse_to_replace_another_nets_report(&path, &serde_json::json!(config.env.net))?;
+            path
+        }
     };
     let counts: Vec<Option<usize>> = if args.agents.is_empty() {
         vec![None]
@@ -203,13 +220,6 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     }
     print!("{}", EvalReport::table(&reports));
 
-    let out_dir = dir
-        .as_ref()
-        .map_or_else(|| PathBuf::from("."), |d| d.root().to_path_buf());
-    let json_path = args
-        .out
-        .clone()
-        .unwrap_or_else(|| out_dir.join(format!("eval-{file_tag}-s{}.json", args.seed)));
     let json = serde_json::json!({
         "run": dir.as_ref().map(|d| d.root()),
         "net": config.env.net,
@@ -271,32 +281,59 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `eval --run R --net N`: the run's config with N as its net. The run's scenario spec
-/// (spawn edges, destinations) stays when both nets are the same scenario, e.g. a
-/// scenario's net kept from before a change (`docs/results/nets/`); otherwise it belonged
-/// to the run's net and is dropped, so N gets its built-in spec or the generic one.
+/// `eval --run R --net N`: the run's config with N as its net, keeping or dropping the run's
+/// scenario spec by [`keeps_scenario_spec`] (said on stderr when dropped).
 fn on_another_net(mut config: RunConfig, net: &str) -> anyhow::Result<RunConfig> {
     let recorded = if net == factory::SYNTHETIC {
         net.to_string()
     } else {
         net_arg::recorded(&net_arg::resolve_and_announce(Path::new(net))?)
     };
-    let kind = factory::scenario_kind_of(&recorded);
-    let run_kind = config
-        .env
-        .net
-        .as_deref()
-        .and_then(factory::scenario_kind_of);
-    if kind.is_none() || kind != run_kind {
+    if !keeps_scenario_spec(config.env.net.as_deref(), &recorded) {
         if let Some(spec) = config.env.scenario.take() {
+            let instead = match factory::scenario_kind_of(&recorded) {
+                Some(kind) => format!("the {} scenario's built-in one", kind.name()),
+                None if recorded == factory::SYNTHETIC => "none (the synthetic track)".into(),
+                None => "the generic one".into(),
+            };
             eprintln!(
-                "scenario spec: not the run's {} (it is for the run's net), {recorded}'s own",
+                "scenario spec: the run's {} is for its own net, not {recorded}: {instead} instead",
                 spec.display()
             );
         }
     }
     config.env.net = Some(recorded);
     Ok(config)
+}
+
+/// Whether a run's scenario spec (spawn edges, destinations: written for its net's edges)
+/// still applies on `net`: on the run's own net, and on another net of the same scenario
+/// (its file named as the scenario, e.g. a scenario's net kept from before a change in
+/// `docs/results/nets/`), whose edges are the scenario's. Any other net gets its own.
+fn keeps_scenario_spec(run_net: Option<&str>, net: &str) -> bool {
+    let kind = factory::scenario_kind_of(net);
+    run_net == Some(net) || (kind.is_some() && kind == run_net.and_then(factory::scenario_kind_of))
+}
+
+/// A default report path that holds an evaluation on another net (two nets with one file
+/// name, e.g. a scenario's net and its kept older version) is refused, not overwritten.
+fn refuse_to_replace_another_nets_report(
+    path: &Path,
+    net: &serde_json::Value,
+) -> anyhow::Result<()> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let theirs = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("net").cloned())
+        .unwrap_or(serde_json::Value::Null);
+    anyhow::ensure!(
+        &theirs == net,
+        "{} holds an evaluation on net {theirs}, this one is on {net}: pass --out to keep both",
+        path.display()
+    );
+    Ok(())
 }
 
 /// A progress line on stderr: at each episode's end and every few seconds in between.
@@ -341,5 +378,31 @@ impl<E> EpisodeObserver<E> for EvalProgress {
             );
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::keeps_scenario_spec;
+
+    #[test]
+    fn a_runs_scenario_spec_stays_on_its_own_scenario_only() {
+        let run = Some("/work/main/sumo_nets/intersection.net.xml");
+        // An older version of the scenario's net, or the bundled one by name: its edges.
+        assert!(keeps_scenario_spec(
+            run,
+            "/work/main/docs/results/nets/intersection-keyhole/intersection.net.xml"
+        ));
+        assert!(keeps_scenario_spec(run, "intersection"));
+        // Another scenario, a net of the user's, the synthetic track: not its edges.
+        assert!(!keeps_scenario_spec(run, "parking"));
+        assert!(!keeps_scenario_spec(run, "/home/me/town.net.xml"));
+        assert!(!keeps_scenario_spec(run, "synthetic"));
+        // A run on a net of the user's keeps its spec on that net, and nowhere else.
+        let own = Some("/home/me/town.net.xml");
+        assert!(keeps_scenario_spec(own, "/home/me/town.net.xml"));
+        assert!(!keeps_scenario_spec(own, "/home/me/town-v2.net.xml"));
+        assert!(!keeps_scenario_spec(own, "intersection"));
+        assert!(!keeps_scenario_spec(None, "intersection"));
     }
 }
