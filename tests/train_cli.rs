@@ -356,8 +356,12 @@ fn a_run_evaluates_on_another_net() {
     let net = format!("{root}/sumo_nets/intersection.net.xml");
     let spec = format!("{root}/configs/scenarios/intersection.toml");
     let tmp = tempfile::tempdir().unwrap();
-    let config =
-        sumo_config(&net, "ippo", 6).replace("[env]\n", &format!("[env]\nscenario = \"{spec}\"\n"));
+    // The spec relative to the working folder (the package root), as configs/ give it: the run
+    // records it absolute, so its folder works from anywhere (the keyhole eval runs in tmp).
+    let config = sumo_config(&net, "ippo", 6).replace(
+        "[env]\n",
+        "[env]\nscenario = \"configs/scenarios/intersection.toml\"\n",
+    );
     let cfg = write_config(tmp.path(), &config);
     let run_dir = tmp.path().join("run");
     let r = run_dir.to_str().unwrap();
@@ -368,7 +372,19 @@ fn a_run_evaluates_on_another_net() {
     assert_eq!(read_json(&own_path)["net"], net);
 
     let keyhole = format!("{root}/docs/results/nets/intersection-keyhole/intersection.net.xml");
-    let (_, stderr) = ok_with_stderr(&["eval", "--run", r, "--net", &keyhole, "--episodes", "1"]);
+    let recorded = std::fs::read_to_string(run_dir.join("config.toml")).unwrap();
+    let absolute = std::fs::canonicalize(&spec).unwrap();
+    assert!(
+        recorded.contains(&format!("scenario = \"{}\"", absolute.display())),
+        "{recorded}"
+    );
+    let out = Command::new(BIN)
+        .args(["eval", "--run", r, "--net", &keyhole, "--episodes", "1"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("on intersection with 6 agents"), "{stderr}");
     assert!(!stderr.contains("scenario spec"), "{stderr}");
     let on_keyhole = read_json(&run_dir.join("eval-last-on-intersection-s1000000.json"));
@@ -383,7 +399,7 @@ fn a_run_evaluates_on_another_net() {
     assert!(stderr.contains("on parking with 6 agents"), "{stderr}");
     assert!(
         stderr.contains("scenario spec")
-            && stderr.contains(&spec)
+            && stderr.contains(&absolute.display().to_string())
             && stderr.contains("the parking scenario's built-in one"),
         "the run's spec is said to be dropped:\n{stderr}"
     );

@@ -90,6 +90,13 @@ impl ConfigArgs {
             let resolved = net_arg::resolve_and_announce(Path::new(net))?;
             config.env.net = Some(net_arg::recorded(&resolved));
         }
+        // A relative scenario spec is read from the working folder: recorded absolute, so the
+        // run folder's config works from any folder, as its net does.
+        if let Some(spec) = config.env.scenario.as_ref().filter(|p| p.is_relative()) {
+            if let Ok(absolute) = std::fs::canonicalize(spec) {
+                config.env.scenario = Some(absolute);
+            }
+        }
         if let Some(algo) = &self.algo {
             config.learn.algorithm = algo.parse::<AlgorithmName>()?;
         }
