@@ -1,3 +1,3 @@
 #!/bin/bash
-# Copies IPPO seed 3's records (no checkpoints) from runs/toll-ippo into this folder.
+# Copies IPPO seeds 3 and 4's records (no checkpoints) from runs/toll-ippo into this folder.
 cd /work/main && bash tools/sync_records.sh runs/toll-ippo docs/results/a733f18/toll-ippo-s3
