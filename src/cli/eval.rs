@@ -151,12 +151,10 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
         tag
     };
     // The run's own evaluations keep their names; one on another net says which.
-    let file_tag = match (&dir, &args.net) {
-        (Some(_), Some(net)) if net == factory::SYNTHETIC => format!("{tag}-on-{net}"),
-        (Some(_), Some(_)) => format!(
-            "{tag}-on-{}",
-            factory::net_stem(Path::new(config.env.net.as_deref().unwrap_or_default()))
-        ),
+    let file_tag = match (&dir, &config.env.net) {
+        (Some(_), Some(net)) if args.net.is_some() => {
+            format!("{tag}-on-{}", factory::net_stem(Path::new(net)))
+        }
         _ => tag.clone(),
     };
     let out_dir = dir
@@ -284,11 +282,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<()> {
 /// `eval --run R --net N`: the run's config with N as its net, keeping or dropping the run's
 /// scenario spec by [`keeps_scenario_spec`] (said on stderr when dropped).
 fn on_another_net(mut config: RunConfig, net: &str) -> anyhow::Result<RunConfig> {
-    let recorded = if net == factory::SYNTHETIC {
-        net.to_string()
-    } else {
-        net_arg::recorded(&net_arg::resolve_and_announce(Path::new(net))?)
-    };
+    let recorded = net_arg::record(net)?;
     if !keeps_scenario_spec(config.env.net.as_deref(), &recorded) {
         if let Some(spec) = config.env.scenario.take() {
             let instead = match factory::scenario_kind_of(&recorded) {

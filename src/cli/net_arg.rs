@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use traco_sumo::env::factory::SYNTHETIC;
 use traco_sumo::scenario::bundled::{resolve_net, NetOrigin, ResolvedNet};
 
 /// Resolves `net`, says on stderr which net is used, and returns the resolution.
@@ -28,4 +29,13 @@ pub fn recorded(resolved: &ResolvedNet) -> String {
             .display()
             .to_string(),
     }
+}
+
+/// A `--net` value as a run config records it: the synthetic track as is, any other net
+/// resolved (said on stderr, see [`resolve_and_announce`]) and [`recorded`].
+pub fn record(net: &str) -> anyhow::Result<String> {
+    if net == SYNTHETIC {
+        return Ok(net.to_string());
+    }
+    Ok(recorded(&resolve_and_announce(Path::new(net))?))
 }

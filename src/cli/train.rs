@@ -81,14 +81,8 @@ impl ConfigArgs {
                 config.env.net = Some(net.clone());
             }
         }
-        if let Some(net) = config
-            .env
-            .net
-            .as_deref()
-            .filter(|n| *n != factory::SYNTHETIC)
-        {
-            let resolved = net_arg::resolve_and_announce(Path::new(net))?;
-            config.env.net = Some(net_arg::recorded(&resolved));
+        if let Some(net) = &config.env.net {
+            config.env.net = Some(net_arg::record(net)?);
         }
         // A relative scenario spec is read from the working folder: recorded absolute, so the
         // run folder's config works from any folder, as its net does.
