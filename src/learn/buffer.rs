@@ -6,7 +6,7 @@
 //! with 0), truncated (bootstrap with V of the final observation) or still alive when the
 //! rollout stopped (bootstrap with V of the current observation).
 
-use tch::{Kind, Tensor};
+use tch::{Device, Kind, Tensor};
 
 use super::policy::ActionDist;
 use super::ActorContext;
@@ -292,6 +292,18 @@ pub struct NeighbourTable {
 }
 
 impl NeighbourTable {
+    /// `n` empty neighbourhoods (no slots): what [`neighbour_table`] builds for agents with
+    /// no neighbour within the radius.
+    pub fn empty(n: usize, obs_size: usize) -> Self {
+        let n = n as i64;
+        Self {
+            observations: Tensor::zeros(&[1, obs_size as i64], (Kind::Float, Device::Cpu)),
+            index: Tensor::zeros(&[n, 0], (Kind::Int64, Device::Cpu)),
+            relative: Tensor::zeros(&[n, 0, 2], (Kind::Float, Device::Cpu)),
+            mask: Tensor::zeros(&[n, 0], (Kind::Float, Device::Cpu)),
+        }
+    }
+
     /// The neighbourhoods at `idx` (a minibatch), with a table of only the observations
     /// their slots use: a minibatch of a large batch references a small part of the batch's
     /// table, and projecting all of it in every minibatch would cost more than the padded

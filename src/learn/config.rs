@@ -368,6 +368,30 @@ pub struct TracoConfig {
     /// domain's advantage without the counterfactual baseline).
     #[serde(skip_serializing_if = "CafBaseline::is_default")]
     pub caf_baseline: CafBaseline,
+    /// What the null order z^- ("acting on its own observation") is: `zero` (z = 0, an input
+    /// the actor sees only through order dropout) or `empty-domain` (the coordinator's order
+    /// for the agent's own observation with no neighbours, the order every lone agent gets,
+    /// so the actor trains on it without dropout). Used by A^D's baseline and by dropout.
+    #[serde(skip_serializing_if = "NullOrder::is_default")]
+    pub null_order: NullOrder,
+}
+
+/// The null order z^- of eq. (5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum NullOrder {
+    /// z^- = 0.
+    #[default]
+    Zero,
+    /// z^- = f(o_i, empty domain): the coordinator's order when no agent is within the
+    /// radius (its attention then reads only the learned empty slot).
+    EmptyDomain,
+}
+
+impl NullOrder {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 /// The first term of the counterfactual advantage A^D = outcome - Q_tot(s_i, a_i^-, a_-i).
@@ -432,6 +456,7 @@ impl Default for TracoConfig {
             order_ascent_in_reward_units: false,
             caf_outcome: CafOutcome::QTot,
             caf_baseline: CafBaseline::NullOrder,
+            null_order: NullOrder::Zero,
         }
     }
 }

@@ -79,7 +79,7 @@ use super::buffer::{
     domain_neighbours, neighbour_table, obs_matrix, to_vec, token_size, vector, CommonBatch,
     NeighbourTable, NeighbourTensors, Rollout,
 };
-use super::config::{CafBaseline, CafOutcome, LearnConfig};
+use super::config::{CafBaseline, CafOutcome, LearnConfig, NullOrder};
 use super::gae::gae_batch;
 use super::ippo::mean;
 use super::nets::{CrossAttention, Mlp};
@@ -307,7 +307,7 @@ impl DomainPool {
 #[derive(Debug, Clone)]
 struct HeldOrder {
     z: Vec<f32>,
-    /// The state the order was issued from; `None` for the null order (order dropout).
+    /// The state the order was issued from; `None` for a zero null order (order dropout).
     source: Option<Arc<AgentState>>,
     age: usize,
 }
@@ -538,11 +538,22 @@ impl Traco {
         neighbour_table(states, self.obs_size, nb.max_neighbours, nb.radius)
     }
 
-    fn null_orders(&self, n: i64) -> Tensor {
-        Tensor::zeros(
-            &[n, self.config.traco.order_dim as i64],
-            (Kind::Float, Device::Cpu),
-        )
+    /// The null orders z^- for observations `obs` `[N, D]` (`traco.null_order`), without
+    /// gradient: zeros, or the coordinator's orders for the same observations with empty
+    /// domains.
+    fn null_orders(&self, obs: &Tensor) -> Tensor {
+        let n = obs.size()[0];
+        match self.config.traco.null_order {
+            NullOrder::Zero => Tensor::zeros(
+                &[n, self.config.traco.order_dim as i64],
+                (Kind::Float, Device::Cpu),
+            ),
+            NullOrder::EmptyDomain => tch::no_grad(|| {
+                self.nets
+                    .coordinator
+                    .orders(obs, &NeighbourTable::empty(n as usize, self.obs_size))
+            }),
+        }
     }
 
     /// A^D per step (eq. 5) and Q_tot of the taken actions, in reward units, without
@@ -568,11 +579,10 @@ impl Traco {
             };
             let adv_d = match self.config.traco.caf_baseline {
                 CafBaseline::NullOrder => {
-                    let n = obs.size()[0];
                     let null_action = self
                         .nets
                         .actor
-                        .mean(&Tensor::cat(&[obs.shallow_clone(), self.null_orders(n)], 1))
+                        .mean(&Tensor::cat(&[obs.shallow_clone(), self.null_orders(obs)], 1))
                         .clamp(-1.0, 1.0);
                     counterfactual_advantage(q, &outcome, &null_action)
                 }
@@ -612,24 +622,44 @@ impl Learner for Traco {
             .collect();
         if !due.is_empty() {
             let states: Vec<&AgentState> = due.iter().map(|&i| agents[i].1).collect();
+            let obs = self.obs(&states);
             let z = tch::no_grad(|| {
                 self.nets
                     .coordinator
-                    .orders(&self.obs(&states), &self.neighbour_table(&states))
+                    .orders(&obs, &self.neighbour_table(&states))
             });
             let z = to_vec(&z);
             let dz = self.config.traco.order_dim;
+            // Order dropout: in training a share of the orders is the null order, so the
+            // actor learns what "acting on its own observation" means and a(z^-) in eq. (5)
+            // is an action of the trained policy, not an extrapolation.
+            let dropped: Vec<bool> = due
+                .iter()
+                .map(|_| {
+                    mode == ActMode::Sample
+                        && self.config.traco.null_order_prob > 0.0
+                        && rng.gen::<f64>() < self.config.traco.null_order_prob
+                })
+                .collect();
+            let null_z = if dropped.contains(&true) {
+                to_vec(&self.null_orders(&obs))
+            } else {
+                Vec::new()
+            };
             for (row, &i) in due.iter().enumerate() {
-                // Order dropout: in training a share of the orders is the null order, so
-                // the actor learns what "acting on its own observation" means and a(z^-)
-                // in eq. (5) is an action of the trained policy, not an extrapolation.
-                let null = mode == ActMode::Sample
-                    && self.config.traco.null_order_prob > 0.0
-                    && rng.gen::<f64>() < self.config.traco.null_order_prob;
-                let held = if null {
+                let held = if dropped[row] {
+                    // The update recomputes an empty-domain order from the agent's state
+                    // without its neighbours; a zero order stays 0 (no source).
+                    let source = match self.config.traco.null_order {
+                        NullOrder::Zero => None,
+                        NullOrder::EmptyDomain => Some(Arc::new(AgentState {
+                            obs: agents[i].1.obs.clone(),
+                            neighbours: Vec::new(),
+                        })),
+                    };
                     HeldOrder {
-                        z: vec![0.0; dz],
-                        source: None,
+                        z: null_z[row * dz..(row + 1) * dz].to_vec(),
+                        source,
                         age: 0,
                     }
                 } else {
@@ -699,7 +729,8 @@ impl Learner for Traco {
         let steps: Vec<_> = rollout.steps().collect();
         let states: Vec<&AgentState> = steps.iter().map(|s| &s.state).collect();
         // The order each step acted on: recomputed with gradient from the state it was
-        // issued in, or the null order (order dropout), which stays 0.
+        // issued in (an empty-domain null order: the state without its neighbours), or the
+        // zero null order (order dropout), which stays 0.
         let sources: Vec<&AgentState> = steps
             .iter()
             .map(|s| s.context.source.as_deref().unwrap_or(&s.state))
