@@ -687,7 +687,7 @@ mod tests {
         assert!(!text.contains("coordinator_hidden") && !text.contains("team_hidden"));
         assert!(!text.contains("q_dueling") && !text.contains("team_value_norm"));
         assert!(!text.contains("order_ascent_in_reward_units") && !text.contains("caf_outcome"));
-        assert!(!text.contains("caf_baseline"));
+        assert!(!text.contains("caf_baseline") && !text.contains("null_order ="));
         let mut narrow = c.clone();
         narrow.traco.coordinator_hidden = Some(vec![32]);
         narrow.traco.team_hidden = Some(vec![48, 32]);
@@ -696,6 +696,10 @@ mod tests {
         narrow.traco.order_ascent_in_reward_units = true;
         narrow.traco.caf_outcome = CafOutcome::DomainReturn;
         narrow.traco.caf_baseline = CafBaseline::VTot;
+        narrow.traco.null_order = NullOrder::EmptyDomain;
+        assert!(narrow
+            .to_toml_string()
+            .contains("null_order = \"empty-domain\""));
         assert!(narrow
             .to_toml_string()
             .contains("caf_outcome = \"domain-return\""));

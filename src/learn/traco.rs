@@ -582,7 +582,10 @@ impl Traco {
                     let null_action = self
                         .nets
                         .actor
-                        .mean(&Tensor::cat(&[obs.shallow_clone(), self.null_orders(obs)], 1))
+                        .mean(&Tensor::cat(
+                            &[obs.shallow_clone(), self.null_orders(obs)],
+                            1,
+                        ))
                         .clamp(-1.0, 1.0);
                     counterfactual_advantage(q, &outcome, &null_action)
                 }
@@ -1413,22 +1416,37 @@ mod tests {
         t.config.traco.caf_outcome = CafOutcome::DomainReturn;
         let base = ad(&t, &taken, &ret);
         // A^D = G_tot - Q_tot(s, clip(mu(o, z^-))), both in reward units.
-        let null_action = t
-            .nets
-            .actor
-            .mean(&Tensor::cat(&[obs.shallow_clone(), t.null_orders(3)], 1))
-            .clamp(-1.0, 1.0);
-        let q_null = to_vec(&tch::no_grad(|| {
-            t.nets
-                .team
-                .to_reward_units(&t.nets.team.q_tot(&features, &null_action, &domain))
-        }));
+        let q_of_null = |t: &Traco| {
+            let null_action = t
+                .nets
+                .actor
+                .mean(&Tensor::cat(&[obs.shallow_clone(), t.null_orders(&obs)], 1))
+                .clamp(-1.0, 1.0);
+            to_vec(&tch::no_grad(|| {
+                t.nets
+                    .team
+                    .to_reward_units(&t.nets.team.q_tot(&features, &null_action, &domain))
+            }))
+        };
+        let q_null = q_of_null(&t);
         for (k, (a, (g, q))) in base.iter().zip(ret.iter().zip(&q_null)).enumerate() {
             assert!(
                 (a - (g - q)).abs() < 1e-4,
                 "step {k}: {a} against {g} - {q}"
             );
         }
+        // The empty-domain null order: the baseline is Q_tot of the action under the
+        // coordinator's order for the agent alone, another baseline than the zero order's.
+        t.config.traco.null_order = NullOrder::EmptyDomain;
+        let empty = ad(&t, &taken, &ret);
+        for (k, (a, (g, q))) in empty.iter().zip(ret.iter().zip(&q_of_null(&t))).enumerate() {
+            assert!(
+                (a - (g - q)).abs() < 1e-4,
+                "step {k}, empty domain: {a} against {g} - {q}"
+            );
+        }
+        assert_ne!(empty, base);
+        t.config.traco.null_order = NullOrder::Zero;
         assert_eq!(base, ad(&t, &swerved, &ret));
         let raised = ad(&t, &taken, &[3.0, 1.5, 10.0]);
         assert!(
@@ -1475,6 +1493,83 @@ mod tests {
                 if null {
                     assert!(x.context.extra.iter().all(|&v| v == 0.0));
                 }
+            }
+        }
+    }
+
+    /// The empty-domain null order is the order the coordinator issues to a lone agent with
+    /// the same observation: what the actor acts on whenever no agent is within the radius,
+    /// so a(z^-) is on its training distribution without dropout. It is not zero.
+    #[test]
+    fn the_empty_domain_null_order_is_a_lone_agents_order() {
+        let t = small_with(11, |c| c.traco.null_order = NullOrder::EmptyDomain);
+        let crowded: Vec<AgentState> = (0..3)
+            .map(|k| state(vec![0.2 * k as f32, 0.4, -0.3], k + 1))
+            .collect();
+        let lone: Vec<AgentState> = crowded
+            .iter()
+            .map(|s| AgentState {
+                obs: s.obs.clone(),
+                neighbours: Vec::new(),
+            })
+            .collect();
+        let crowded_refs: Vec<&AgentState> = crowded.iter().collect();
+        let lone_refs: Vec<&AgentState> = lone.iter().collect();
+        let obs = t.obs(&crowded_refs);
+        let null = t.null_orders(&obs);
+        let issued_alone = tch::no_grad(|| {
+            t.nets
+                .coordinator
+                .orders(&t.obs(&lone_refs), &t.neighbour_table(&lone_refs))
+        });
+        let issued_crowded = tch::no_grad(|| {
+            t.nets
+                .coordinator
+                .orders(&obs, &t.neighbour_table(&crowded_refs))
+        });
+        assert!(f64::from((&null - &issued_alone).abs().max()) < 1e-6);
+        assert!(f64::from(null.abs().max()) > 1e-3, "not the zero order");
+        assert!(
+            f64::from((&null - &issued_crowded).abs().max()) > 1e-4,
+            "the neighbours change the order, the null order does not see them"
+        );
+        let zero = small_with(11, |_| {}).null_orders(&obs);
+        assert_eq!(f64::from(zero.abs().max()), 0.0);
+    }
+
+    /// With the empty-domain null order a dropped order is that order, and its source is the
+    /// agent's state without neighbours, so the update recomputes the same order (with
+    /// gradient) instead of treating it as 0.
+    #[test]
+    fn dropout_with_the_empty_domain_null_order_recomputes_it_from_a_lone_state() {
+        let ids: Vec<AgentId> = (0..4).map(|k| AgentId(format!("a{k}"))).collect();
+        let states: Vec<AgentState> = (0..4)
+            .map(|k| state(vec![0.1 * k as f32, 0.5, 0.9], 2))
+            .collect();
+        let views: Vec<(&AgentId, &AgentState)> = ids.iter().zip(&states).collect();
+        let mut t = small_with(11, |c| {
+            c.traco.null_order = NullOrder::EmptyDomain;
+            c.traco.null_order_prob = 0.999;
+        });
+        let refs: Vec<&AgentState> = states.iter().collect();
+        let expected = to_vec(&t.null_orders(&t.obs(&refs)));
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let d = t.act(&views, ActMode::Sample, &mut rng).unwrap();
+        let dz = t.config.traco.order_dim;
+        for (k, x) in d.iter().enumerate() {
+            let source = x.context.source.as_deref().expect("a lone source state");
+            assert!(source.neighbours.is_empty());
+            assert_eq!(source.obs, states[k].obs);
+            for (a, b) in x.context.extra.iter().zip(&expected[k * dz..(k + 1) * dz]) {
+                assert!((a - b).abs() < 1e-6, "{a} against {b}");
+            }
+            let recomputed = tch::no_grad(|| {
+                t.nets
+                    .coordinator
+                    .orders(&t.obs(&[source]), &t.neighbour_table(&[source]))
+            });
+            for (a, b) in x.context.extra.iter().zip(to_vec(&recomputed)) {
+                assert!((a - b).abs() < 1e-6, "recomputed {b} against issued {a}");
             }
         }
     }
