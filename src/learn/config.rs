@@ -321,8 +321,9 @@ pub struct TracoConfig {
     /// acts only on samples whose PPO ratio is inside the clip range.
     pub order_ascent_coef: f64,
     /// Order dropout: the probability that an order issued in training is the null order
-    /// z = 0, so that the actor learns to act on its own observation and a(z^-) in eq. (5)
-    /// is an action of the trained policy (the paper is silent; 0 turns it off).
+    /// (`null_order`; z = 0 by default), so that the actor learns to act on its own
+    /// observation and a(z^-) in eq. (5) is an action of the trained policy (the paper is
+    /// silent; 0 turns it off).
     pub null_order_prob: f64,
     /// Hidden widths of Q_tot's head on the team critic's shared trunk (V_tot and Q_tot
     /// share the trunk over the domain; the head takes [trunk features, a_i, mean a_-i]).
@@ -370,8 +371,9 @@ pub struct TracoConfig {
     pub caf_baseline: CafBaseline,
     /// What the null order z^- ("acting on its own observation") is: `zero` (z = 0, an input
     /// the actor sees only through order dropout) or `empty-domain` (the coordinator's order
-    /// for the agent's own observation with no neighbours, the order every lone agent gets,
-    /// so the actor trains on it without dropout). Used by A^D's baseline and by dropout.
+    /// for the agent's own observation with no neighbours: an order the coordinator issues
+    /// to every lone agent, so no dropout is needed for the actor to have seen such orders).
+    /// Used by A^D's baseline and by dropout.
     #[serde(skip_serializing_if = "NullOrder::is_default")]
     pub null_order: NullOrder,
 }
@@ -719,6 +721,8 @@ mod tests {
         assert!(typo.to_string().contains("domain-return"), "{typo}");
         let typo = LearnConfig::from_toml_str("[traco]\ncaf_baseline = \"v\"\n").unwrap_err();
         assert!(typo.to_string().contains("v-tot"), "{typo}");
+        let typo = LearnConfig::from_toml_str("[traco]\nnull_order = \"empty\"\n").unwrap_err();
+        assert!(typo.to_string().contains("empty-domain"), "{typo}");
         assert_eq!(
             "traco-nocaf".parse::<AlgorithmName>().unwrap(),
             AlgorithmName::TracoNocaf

@@ -28,13 +28,22 @@
 //!
 //! Counterfactual advantage (eq. 5): A^D = Q_tot(s_i, a_i, a_-i) - Q_tot(s_i, a_i^-, a_-i)
 //! where a_i is the action actually taken under the order z_i and a_i^- = clip(mu(o_i, z^-))
-//! is the policy mean under the **null order z^- = 0**. The paper writes a(z_i) for the
+//! is the policy mean under the **null order z^-** (by default 0; `traco.null_order`). The
+//! paper writes a(z_i) for the
 //! first term; we take the sampled action because an advantage that does not depend on
 //! the action sampled in a state adds nothing to the expected policy gradient (it acts as
-//! a baseline), so A^D would only add noise (COMA uses the taken action too). The null
-//! order is in the actor's training distribution: a share `traco.null_order_prob` of the
-//! orders issued in training is z = 0 (order dropout), so a_i^- is what the trained
+//! a baseline), so A^D would only add noise (COMA uses the taken action too). The zero
+//! null order is in the actor's training distribution: a share `traco.null_order_prob` of
+//! the orders issued in training is z = 0 (order dropout), so a_i^- is what the trained
 //! policy does on its own observation, not an extrapolation to an input it never saw.
+//! With `traco.null_order = "empty-domain"` z^- is instead the coordinator's order for the
+//! agent's observation with no neighbours, f(o_i, empty): an order the coordinator does
+//! issue (to lone agents), so no dropout is needed for the actor to have seen such orders;
+//! the pair [o_i, empty] is still rare for a crowded o_i (0.6% of vehicle-steps on the
+//! intersection are lone), so the extrapolation moves into the coordinator rather than
+//! vanishing. The paper's null order is "no traffic coordinator order" at all; this one
+//! is the coordinator's order without the domain, and it shares the coordinator's
+//! parameters (eq. 12 still ascends Q_tot of the order's action only).
 //! With `traco.caf_outcome = "domain-return"` the first term is the domain's realised
 //! lambda-return G_tot instead of Q_tot(s_i, a_i, a_-i): the outcome as it happened, so that
 //! A^D's dependence on the sampled action does not rest on Q_tot's reading of a_i (Q_tot of
@@ -644,15 +653,24 @@ impl Learner for Traco {
                         && rng.gen::<f64>() < self.config.traco.null_order_prob
                 })
                 .collect();
-            let null_z = if dropped.contains(&true) {
-                to_vec(&self.null_orders(&obs))
-            } else {
+            // The null orders of the dropped rows only, in the order of `dropped_rows`.
+            let dropped_rows: Vec<i64> = (0..due.len() as i64)
+                .filter(|&r| dropped[r as usize])
+                .collect();
+            let null_z = if dropped_rows.is_empty() {
                 Vec::new()
+            } else {
+                to_vec(&self.null_orders(&obs.index_select(0, &Tensor::of_slice(&dropped_rows))))
             };
+            let mut next_null = 0;
             for (row, &i) in due.iter().enumerate() {
                 let held = if dropped[row] {
+                    let z = null_z[next_null * dz..(next_null + 1) * dz].to_vec();
+                    next_null += 1;
                     // The update recomputes an empty-domain order from the agent's state
-                    // without its neighbours; a zero order stays 0 (no source).
+                    // without its neighbours, with gradient (so PPO's loss trains the
+                    // coordinator's empty-domain output through these rows too, as through
+                    // a lone agent's); a zero order stays 0 (no source).
                     let source = match self.config.traco.null_order {
                         NullOrder::Zero => None,
                         NullOrder::EmptyDomain => Some(Arc::new(AgentState {
@@ -660,11 +678,7 @@ impl Learner for Traco {
                             neighbours: Vec::new(),
                         })),
                     };
-                    HeldOrder {
-                        z: null_z[row * dz..(row + 1) * dz].to_vec(),
-                        source,
-                        age: 0,
-                    }
+                    HeldOrder { z, source, age: 0 }
                 } else {
                     HeldOrder {
                         z: z[row * dz..(row + 1) * dz].to_vec(),
@@ -1539,38 +1553,81 @@ mod tests {
 
     /// With the empty-domain null order a dropped order is that order, and its source is the
     /// agent's state without neighbours, so the update recomputes the same order (with
-    /// gradient) instead of treating it as 0.
+    /// gradient) instead of treating it as 0; the orders not dropped are the coordinator's
+    /// orders for the full domains. Half the orders are dropped, so both kinds are checked
+    /// row by row.
     #[test]
     fn dropout_with_the_empty_domain_null_order_recomputes_it_from_a_lone_state() {
-        let ids: Vec<AgentId> = (0..4).map(|k| AgentId(format!("a{k}"))).collect();
-        let states: Vec<AgentState> = (0..4)
+        let ids: Vec<AgentId> = (0..8).map(|k| AgentId(format!("a{k}"))).collect();
+        let states: Vec<AgentState> = (0..8)
             .map(|k| state(vec![0.1 * k as f32, 0.5, 0.9], 2))
             .collect();
         let views: Vec<(&AgentId, &AgentState)> = ids.iter().zip(&states).collect();
         let mut t = small_with(11, |c| {
             c.traco.null_order = NullOrder::EmptyDomain;
-            c.traco.null_order_prob = 0.999;
+            c.traco.null_order_prob = 0.5;
         });
         let refs: Vec<&AgentState> = states.iter().collect();
-        let expected = to_vec(&t.null_orders(&t.obs(&refs)));
+        let obs = t.obs(&refs);
+        let null = to_vec(&t.null_orders(&obs));
+        let full = to_vec(&tch::no_grad(|| {
+            t.nets.coordinator.orders(&obs, &t.neighbour_table(&refs))
+        }));
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let d = t.act(&views, ActMode::Sample, &mut rng).unwrap();
         let dz = t.config.traco.order_dim;
+        let close = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6);
+        let mut kinds = [0, 0];
         for (k, x) in d.iter().enumerate() {
-            let source = x.context.source.as_deref().expect("a lone source state");
-            assert!(source.neighbours.is_empty());
+            let source = x.context.source.as_deref().expect("a source state");
             assert_eq!(source.obs, states[k].obs);
-            for (a, b) in x.context.extra.iter().zip(&expected[k * dz..(k + 1) * dz]) {
-                assert!((a - b).abs() < 1e-6, "{a} against {b}");
+            let row = k * dz..(k + 1) * dz;
+            if source.neighbours.is_empty() {
+                kinds[0] += 1;
+                assert!(
+                    close(&x.context.extra, &null[row]),
+                    "agent {k}: not its null order"
+                );
+            } else {
+                kinds[1] += 1;
+                assert!(
+                    close(&x.context.extra, &full[row]),
+                    "agent {k}: not its order"
+                );
             }
             let recomputed = tch::no_grad(|| {
                 t.nets
                     .coordinator
                     .orders(&t.obs(&[source]), &t.neighbour_table(&[source]))
             });
-            for (a, b) in x.context.extra.iter().zip(to_vec(&recomputed)) {
-                assert!((a - b).abs() < 1e-6, "recomputed {b} against issued {a}");
-            }
+            assert!(
+                close(&x.context.extra, &to_vec(&recomputed)),
+                "agent {k}: the update would recompute another order"
+            );
+        }
+        assert!(kinds[0] > 0 && kinds[1] > 0, "dropped and kept: {kinds:?}");
+    }
+
+    /// A lone agent in a batch whose table has slots (its own all masked) gets the
+    /// empty-domain null order: padding has exactly zero weight, so "no neighbours" means
+    /// the same inside a crowded batch as in an empty table.
+    #[test]
+    fn a_lone_agent_among_crowded_ones_gets_the_empty_domain_order() {
+        let t = small_with(11, |c| c.traco.null_order = NullOrder::EmptyDomain);
+        let states = [
+            state(vec![0.3, 0.2, 0.1], 3),
+            state(vec![0.5, -0.4, 0.7], 0),
+            state(vec![0.1, 0.4, 0.2], 2),
+        ];
+        let refs: Vec<&AgentState> = states.iter().collect();
+        let table = t.neighbour_table(&refs);
+        assert_eq!(table.index.size()[1], 3, "the table has slots");
+        let obs = t.obs(&refs);
+        let issued = to_vec(&tch::no_grad(|| t.nets.coordinator.orders(&obs, &table)));
+        let null = to_vec(&t.null_orders(&obs));
+        let dz = t.config.traco.order_dim;
+        for (a, b) in issued[dz..2 * dz].iter().zip(&null[dz..2 * dz]) {
+            assert!((a - b).abs() < 1e-6, "{a} against {b}");
         }
     }
 
