@@ -28,19 +28,24 @@ def fmt(values):
     return f"{statistics.mean(values):.3f} ± {statistics.stdev(values):.3f}"
 
 
+def target_verdict(pairs, exceptions):
+    """Issue 11's target over PAIRS of (TraCo's successes, another learner's) in seed order:
+    "settled" if TraCo's mean is above each other's and TraCo is above in all but at most
+    EXCEPTIONS paired seeds of each, "met in the mean only" if only the means are above, else
+    "missed"."""
+    means = all(statistics.mean(t) > statistics.mean(o) for t, o in pairs)
+    paired = all(sum(x > y for x, y in zip(t, o)) >= len(t) - exceptions for t, o in pairs)
+    return ("settled" if paired else "met in the mean only") if means else "missed"
+
+
 def print_traco_verdict(success, where):
     """Issue 11's target as the rules read it: TraCo's mean success above each other learner's,
     "settled" if TraCo is above in all but at most one paired seed. SUCCESS maps a learner's
     name to its successes in seed order (the same seeds for all); WHERE says which runs."""
     t = success["traco-dret"]
-    verdicts = []
     for label, name in LEARNERS[1:]:
         o = success[name]
         up = sum(x > y for x, y in zip(t, o))
-        verdicts.append((statistics.mean(t) > statistics.mean(o), up >= len(t) - 1))
         print(f"- TraCo against {label} {where}: {statistics.mean(t):.3f} against {statistics.mean(o):.3f}, above in {up} of {len(t)}")
-    if all(m for m, _ in verdicts):
-        verdict = "settled" if all(p for _, p in verdicts) else "met in the mean only"
-    else:
-        verdict = "missed"
+    verdict = target_verdict([(t, success[name]) for _, name in LEARNERS[1:]], 1)
     print(f"- issue 11's intersection target {where}: {verdict}")

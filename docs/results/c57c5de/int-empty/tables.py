@@ -6,7 +6,7 @@ the repository's root: python3 docs/results/c57c5de/int-empty/tables.py"""
 import os, statistics, sys
 
 sys.path.insert(0, "docs/results")
-from protocol import R, fmt, read  # noqa: E402
+from protocol import R, fmt, read, target_verdict  # noqa: E402
 
 H = f"{R}/c57c5de/int-empty"
 P = f"{R}/f35c7ef/int-uturn"
@@ -59,16 +59,14 @@ print(f"\nRULE.md's reading (300k, seeds {seeds}):")
 m, o, up, down, k = against("nocaf-nodrop", "traco-nocaf")
 word = "helps" if up == k else "hurts" if down == k else "no effect shown"
 print(f"1. TraCo-nocaf without dropout against with it: {m:.3f} against {o:.3f}, above in {up} of {k}: dropping dropout {word}")
-verdicts = []
-for other, label in [("ippo", "IPPO"), ("nocaf-nodrop", "its ablation (TraCo-nocaf, no dropout)")]:
+others = [("ippo", "IPPO"), ("nocaf-nodrop", "its ablation (TraCo-nocaf, no dropout)")]
+for other, label in others:
     m, o, up, _, k = against("traco-empty", other)
-    verdicts.append((m > o, up == k))
     print(f"2. TraCo (empty-domain) against {label}: {m:.3f} against {o:.3f}, above in {up} of {k}")
-if all(v for v, _ in verdicts):
-    verdict = "settled (to be run at seeds 3-4)" if all(p for _, p in verdicts) else "in the mean only"
-else:
-    verdict = "missed"
-print(f"   issue 11's intersection target with this TraCo: {verdict}")
+# RULE.md: settled only if above in every paired seed (no exception at three seeds).
+verdict = target_verdict([(success["traco-empty"], success[o]) for o, _ in others], 0)
+print(f"   issue 11's intersection target with this TraCo: {verdict}"
+      f"{' (to be run at seeds 3-4)' if verdict == 'settled' else ''}")
 m, o, up, _, k = against("traco-empty", "traco-dret")
 adopt = m > o and up >= 2
 print(f"3. against the protocol's TraCo: {m:.3f} against {o:.3f}, above in {up} of {k}: "
