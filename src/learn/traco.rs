@@ -982,6 +982,15 @@ mod tests {
         }
     }
 
+    /// `n` agents with distinct observations and two neighbours each.
+    fn crowd(n: usize) -> (Vec<AgentId>, Vec<AgentState>) {
+        let ids = (0..n).map(|k| AgentId(format!("a{k}"))).collect();
+        let states = (0..n)
+            .map(|k| state(vec![0.1 * k as f32, 0.5, 0.9], 2))
+            .collect();
+        (ids, states)
+    }
+
     fn small(k: usize) -> Traco {
         small_with(11, |c| c.traco.order_interval = k)
     }
@@ -1487,10 +1496,7 @@ mod tests {
     /// deterministic acting, and with the probability 0, no order is null.
     #[test]
     fn order_dropout_issues_null_orders_in_training_only() {
-        let ids: Vec<AgentId> = (0..5).map(|k| AgentId(format!("a{k}"))).collect();
-        let states: Vec<AgentState> = (0..5)
-            .map(|k| state(vec![0.1 * k as f32, 0.5, 0.9], 2))
-            .collect();
+        let (ids, states) = crowd(5);
         let views: Vec<(&AgentId, &AgentState)> = ids.iter().zip(&states).collect();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for (p, mode, expect_null) in [
@@ -1558,10 +1564,7 @@ mod tests {
     /// row by row.
     #[test]
     fn dropout_with_the_empty_domain_null_order_recomputes_it_from_a_lone_state() {
-        let ids: Vec<AgentId> = (0..8).map(|k| AgentId(format!("a{k}"))).collect();
-        let states: Vec<AgentState> = (0..8)
-            .map(|k| state(vec![0.1 * k as f32, 0.5, 0.9], 2))
-            .collect();
+        let (ids, states) = crowd(8);
         let views: Vec<(&AgentId, &AgentState)> = ids.iter().zip(&states).collect();
         let mut t = small_with(11, |c| {
             c.traco.null_order = NullOrder::EmptyDomain;
