@@ -645,28 +645,23 @@ impl Learner for Traco {
             // Order dropout: in training a share of the orders is the null order, so the
             // actor learns what "acting on its own observation" means and a(z^-) in eq. (5)
             // is an action of the trained policy, not an extrapolation.
-            let dropped: Vec<bool> = due
-                .iter()
-                .map(|_| {
+            let dropped: Vec<usize> = (0..due.len())
+                .filter(|_| {
                     mode == ActMode::Sample
                         && self.config.traco.null_order_prob > 0.0
                         && rng.gen::<f64>() < self.config.traco.null_order_prob
                 })
                 .collect();
-            // The null orders of the dropped rows only, in the order of `dropped_rows`.
-            let dropped_rows: Vec<i64> = (0..due.len() as i64)
-                .filter(|&r| dropped[r as usize])
-                .collect();
-            let null_z = if dropped_rows.is_empty() {
+            // The dropped rows' null orders, in the order of `dropped`.
+            let null_z = if dropped.is_empty() {
                 Vec::new()
             } else {
-                to_vec(&self.null_orders(&obs.index_select(0, &Tensor::of_slice(&dropped_rows))))
+                let rows: Vec<i64> = dropped.iter().map(|&r| r as i64).collect();
+                to_vec(&self.null_orders(&obs.index_select(0, &Tensor::of_slice(&rows))))
             };
-            let mut next_null = 0;
             for (row, &i) in due.iter().enumerate() {
-                let held = if dropped[row] {
-                    let z = null_z[next_null * dz..(next_null + 1) * dz].to_vec();
-                    next_null += 1;
+                let held = if let Ok(k) = dropped.binary_search(&row) {
+                    let z = null_z[k * dz..(k + 1) * dz].to_vec();
                     // The update recomputes an empty-domain order from the agent's state
                     // without its neighbours, with gradient (so PPO's loss trains the
                     // coordinator's empty-domain output through these rows too, as through
